@@ -1,0 +1,102 @@
+/* lugrefit — a test history: time, stroke, velocity, measured force.
+ *
+ * One immutable object, SI units throughout, built once at the edge (the CSV
+ * reader, synth) and then passed by const pointer.  Arrays are owned by the
+ * history, all of length n, indexed by sample.
+ *
+ * Velocity convention (the exact zero-order hold used by replay):
+ *   v[i], i >= 1, is the velocity held over the interval (t[i-1], t[i]];
+ *   by default v[i] = (x[i] - x[i-1]) / (t[i] - t[i-1]), exact for a
+ *   piecewise-linear stroke.  v[0] is the velocity before the first sample
+ *   and is 0 (the device starts at rest).
+ */
+#ifndef LUGREFIT_HISTORY_H
+#define LUGREFIT_HISTORY_H
+
+#include <stddef.h>
+
+#include "lugrefit/status.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+typedef struct lf_history {
+    size_t n;             /* number of samples (>= 2 for a usable history) */
+    double *t;            /* [s], strictly increasing */
+    double *x;            /* [m], stroke used for the velocity (smoothed if asked) */
+    double *x_raw;        /* [m], stroke as measured (== x values when not smoothed) */
+    double *v;            /* [m/s], see the convention above */
+    double *f;            /* [N], measured force; NULL when the history has none */
+    double *volt;         /* [V], command voltage; NULL when absent */
+    double *v_meas;       /* [m/s], measured velocity column; NULL when absent */
+    unsigned char *mask;  /* 1 = sample counts in objectives; NULL = all count */
+    double smooth_width;  /* [s] smoothing width applied to x (0 = none) */
+    char *source;         /* file the data came from, or a description; may be NULL */
+    char sha256[65];      /* hex digest of the source file bytes, "" if none */
+    char columns[512];    /* human-readable note of which columns were used */
+} lf_history;
+
+/* Allocates a history of n samples with zeroed t, x, x_raw, v and, when
+ * with_force is non-zero, f.  volt, v_meas, mask stay NULL.  Returns NULL
+ * on allocation failure (err filled).  Free with lf_history_free. */
+lf_history *lf_history_alloc(size_t n, int with_force, lf_error *err);
+
+/* Frees everything the history owns.  NULL is a no-op. */
+void lf_history_free(lf_history *h);
+
+/* Deep copy; NULL on failure. */
+lf_history *lf_history_copy(const lf_history *h, lf_error *err);
+
+/* Recomputes v from x by differencing (the default convention).  Requires
+ * strictly increasing t.  Returns LF_EDATA if t is not increasing. */
+int lf_history_difference(lf_history *h, lf_error *err);
+
+/* Number of samples that count in objectives (mask == NULL: n). */
+size_t lf_history_count(const lf_history *h);
+
+/* Zero-phase smoothing of the stroke before differencing.
+ *
+ * Method: a local quadratic regression (Savitzky–Golay for irregular
+ * sampling) with a Gaussian kernel of standard deviation width/2 seconds,
+ * truncated at ±1.5·width, evaluated at every sample of x_raw; the result
+ * replaces x and v is recomputed.  Being a symmetric fit it has no phase
+ * lag, and a quadratic fit keeps the stroke's curvature at reversals.
+ * width <= 0 restores x = x_raw.  Returns LF_EDATA on a non-finite width. */
+int lf_history_smooth(lf_history *h, double width, lf_error *err);
+
+/* What the stroke record says about itself (used by --smooth auto and by
+ * diagnose).  quantum: the transducer step [m] (0 if none is detectable);
+ * noise: the rms of the stroke's white noise [m] (from its high-frequency
+ * content); dt: median sample interval [s]; chatter: fraction of intervals
+ * whose differenced velocity is exactly 0 while the neighbours move. */
+typedef struct lf_stroke_quality {
+    double quantum;
+    double noise;
+    double dt;
+    double chatter;
+    double width; /* recommended smoothing width [s] (0 = none needed) */
+} lf_stroke_quality;
+
+/* Analyses x_raw.  Never fails on a valid history (n >= 3). */
+int lf_history_stroke_quality(const lf_history *h, lf_stroke_quality *q,
+                              lf_error *err);
+
+/* Uses the measured-velocity column: v[i] = (v_meas[i-1] + v_meas[i]) / 2.
+ * LF_EDATA if the history has no v_meas. */
+int lf_history_use_measured_velocity(lf_history *h, lf_error *err);
+
+/* Selection (SPEC §2).  Window: keep samples with t0 <= t <= t1 (the history
+ * is cut; t is not shifted).  Pass t0 = -INFINITY / t1 = INFINITY for open
+ * ends.  LF_EDATA if fewer than 2 samples remain. */
+int lf_history_window(lf_history *h, double t0, double t1, lf_error *err);
+
+/* --max-stroke: samples with |x_raw| >= max_abs [m] stop counting in
+ * objectives (mask = 0).  They stay in the history, because the model's
+ * state must still be stepped through them.  LF_EDATA if none remain. */
+int lf_history_max_stroke(lf_history *h, double max_abs, lf_error *err);
+
+#ifdef __cplusplus
+}
+#endif
+#endif

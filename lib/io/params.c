@@ -1,0 +1,453 @@
+/* lugrefit — "lugrefit-params/1" parameter files (jansson). */
+#include "lugrefit/params.h"
+
+#include <errno.h>
+#include <jansson.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "lugrefit/atomic.h"
+
+static char *dupstr(const char *s)
+{
+    size_t n = strlen(s) + 1;
+    char *d = malloc(n);
+    if (d)
+        memcpy(d, s, n);
+    return d;
+}
+
+lf_paramset *lf_paramset_alloc(const lf_model *m, lf_error *err)
+{
+    lf_paramset *ps;
+    size_t np, i;
+    if (!m) {
+        lf_error_set(err, LF_EINTERNAL, "lf_paramset_alloc: NULL model");
+        return NULL;
+    }
+    ps = calloc(1, sizeof *ps);
+    if (!ps)
+        goto fail;
+    np = m->np;
+    ps->model = lf_model_copy(m, err);
+    ps->value = malloc(np * sizeof(double));
+    ps->stderr_ = malloc(np * sizeof(double));
+    ps->ci_lo = malloc(np * sizeof(double));
+    ps->ci_hi = malloc(np * sizeof(double));
+    ps->identifiable = malloc(np);
+    ps->fixed = calloc(np, 1);
+    if (!ps->model || !ps->value || !ps->stderr_ || !ps->ci_lo || !ps->ci_hi ||
+        !ps->identifiable || !ps->fixed)
+        goto fail;
+    lf_model_typical(m, ps->value);
+    for (i = 0; i < np; i++) {
+        ps->stderr_[i] = ps->ci_lo[i] = ps->ci_hi[i] = NAN;
+        ps->identifiable[i] = -1;
+    }
+    return ps;
+fail:
+    lf_paramset_free(ps);
+    lf_error_set(err, LF_EINTERNAL, "out of memory");
+    return NULL;
+}
+
+void lf_paramset_free(lf_paramset *ps)
+{
+    size_t i;
+    if (!ps)
+        return;
+    lf_model_free(ps->model);
+    free(ps->value);
+    free(ps->stderr_);
+    free(ps->ci_lo);
+    free(ps->ci_hi);
+    free(ps->identifiable);
+    free(ps->fixed);
+    for (i = 0; i < ps->ndata; i++)
+        free(ps->data[i].path);
+    free(ps->data);
+    if (ps->doc_)
+        json_decref((json_t *)ps->doc_);
+    free(ps);
+}
+
+/* The SI unit check: exact, or an accepted spelling of N.s/m. */
+static int unit_matches(const char *want, const char *got)
+{
+    static const char *ns_m[] = {"N.s/m", "N*s/m", "N s/m", "Ns/m", "N\xc2\xb7s/m", "N-s/m"};
+    size_t i;
+    if (strcmp(want, got) == 0)
+        return 1;
+    if (strcmp(want, "N.s/m") == 0)
+        for (i = 0; i < sizeof ns_m / sizeof *ns_m; i++)
+            if (strcmp(got, ns_m[i]) == 0)
+                return 1;
+    return 0;
+}
+
+static int get_number(json_t *o, const char *key, double *out)
+{
+    json_t *v = json_object_get(o, key);
+    if (!v)
+        return 0;
+    if (!json_is_number(v))
+        return -1;
+    *out = json_number_value(v);
+    return 1;
+}
+
+static lf_paramset *from_json(json_t *root, const char *name, lf_error *err)
+{
+    json_t *jfmt, *jmodel, *jparams, *jfit, *jdata;
+    lf_model *m = NULL;
+    lf_paramset *ps = NULL;
+    size_t i;
+
+    if (!json_is_object(root)) {
+        lf_error_set(err, LF_EDATA, "%s: a parameter file is a JSON object", name);
+        goto fail;
+    }
+    jfmt = json_object_get(root, "format");
+    if (!json_is_string(jfmt) || strcmp(json_string_value(jfmt), LF_PARAMS_FORMAT) != 0) {
+        lf_error_set(err, LF_EDATA, "%s: \"format\" must be \"%s\"%s%s%s", name,
+                     LF_PARAMS_FORMAT, json_is_string(jfmt) ? " (found \"" : " (missing)",
+                     json_is_string(jfmt) ? json_string_value(jfmt) : "",
+                     json_is_string(jfmt) ? "\")" : "");
+        goto fail;
+    }
+    jmodel = json_object_get(root, "model");
+    if (!json_is_string(jmodel)) {
+        lf_error_set(err, LF_EDATA, "%s: \"model\" (a string such as \"lugre\") is required", name);
+        goto fail;
+    }
+    m = lf_model_alloc(json_string_value(jmodel), err);
+    if (!m) {
+        lf_error_prefix(err, name);
+        if (err)
+            err->status = LF_EDATA;
+        goto fail;
+    }
+    ps = lf_paramset_alloc(m, err);
+    if (!ps)
+        goto fail;
+    jparams = json_object_get(root, "parameters");
+    if (!json_is_object(jparams)) {
+        lf_error_set(err, LF_EDATA, "%s: \"parameters\" (an object) is required", name);
+        goto fail;
+    }
+    for (i = 0; i < m->np; i++) {
+        const lf_param_info *pi = &m->param[i];
+        json_t *jp = json_object_get(jparams, pi->name), *ju, *jci, *jid, *jfx;
+        double v;
+        int r;
+        if (!jp) {
+            lf_error_set(err, LF_EDATA, "%s: parameters.%s is missing (model '%s' needs %s [%s])",
+                         name, pi->name, m->name, pi->name, pi->unit);
+            goto fail;
+        }
+        if (json_is_number(jp)) { /* tolerate a bare number */
+            ps->value[i] = json_number_value(jp);
+        } else if (!json_is_object(jp) || (r = get_number(jp, "value", &v)) != 1) {
+            lf_error_set(err, LF_EDATA, "%s: parameters.%s.value must be a number", name, pi->name);
+            goto fail;
+        } else {
+            ps->value[i] = v;
+            ju = json_object_get(jp, "unit");
+            if (ju && (!json_is_string(ju) || !unit_matches(pi->unit, json_string_value(ju)))) {
+                lf_error_set(err, LF_EDATA,
+                             "%s: parameters.%s has unit \"%s\"; parameter files are SI and %s is in %s",
+                             name, pi->name, json_is_string(ju) ? json_string_value(ju) : "?",
+                             pi->name, pi->unit);
+                goto fail;
+            }
+            if (get_number(jp, "stderr", &v) == 1)
+                ps->stderr_[i] = v;
+            jci = json_object_get(jp, "ci95");
+            if (json_is_array(jci) && json_array_size(jci) == 2 &&
+                json_is_number(json_array_get(jci, 0)) && json_is_number(json_array_get(jci, 1))) {
+                ps->ci_lo[i] = json_number_value(json_array_get(jci, 0));
+                ps->ci_hi[i] = json_number_value(json_array_get(jci, 1));
+            }
+            jid = json_object_get(jp, "identifiable");
+            if (json_is_boolean(jid))
+                ps->identifiable[i] = (signed char)json_is_true(jid);
+            jfx = json_object_get(jp, "fixed");
+            if (json_is_boolean(jfx))
+                ps->fixed[i] = (unsigned char)json_is_true(jfx);
+        }
+        if (!isfinite(ps->value[i])) {
+            lf_error_set(err, LF_EDATA, "%s: parameters.%s.value is not finite", name, pi->name);
+            goto fail;
+        }
+    }
+    if (lf_model_check(m, ps->value, err) != LF_OK) {
+        lf_error_prefix(err, name);
+        goto fail;
+    }
+    jfit = json_object_get(root, "fit");
+    if (json_is_object(jfit)) {
+        json_t *jm = json_object_get(jfit, "method");
+        double v;
+        ps->fit.present = 1;
+        if (get_number(jfit, "n", &v) == 1 && v >= 0)
+            ps->fit.n = (size_t)v;
+        get_number(jfit, "ssr", &ps->fit.ssr);
+        get_number(jfit, "rms", &ps->fit.rms);
+        get_number(jfit, "rel_rms", &ps->fit.rel_rms);
+        get_number(jfit, "aic", &ps->fit.aic);
+        get_number(jfit, "bic", &ps->fit.bic);
+        if (get_number(jfit, "evaluations", &v) == 1 && v >= 0)
+            ps->fit.evaluations = (size_t)v;
+        get_number(jfit, "seconds", &ps->fit.seconds);
+        if (json_is_string(jm))
+            snprintf(ps->fit.method, sizeof ps->fit.method, "%s", json_string_value(jm));
+    }
+    jdata = json_object_get(root, "data");
+    if (json_is_array(jdata)) {
+        size_t k;
+        json_t *jd;
+        json_array_foreach(jdata, k, jd) {
+            json_t *jpath = json_object_get(jd, "path"), *jsha = json_object_get(jd, "sha256");
+            double v = 0;
+            get_number(jd, "samples", &v);
+            if (json_is_string(jpath) &&
+                lf_paramset_add_data(ps, json_string_value(jpath),
+                                     json_is_string(jsha) ? json_string_value(jsha) : "",
+                                     v > 0 ? (size_t)v : 0, err) != LF_OK)
+                goto fail;
+        }
+    }
+    ps->doc_ = json_incref(root);
+    lf_model_free(m);
+    return ps;
+fail:
+    lf_model_free(m);
+    lf_paramset_free(ps);
+    return NULL;
+}
+
+lf_paramset *lf_paramset_parse(const char *text, const char *name, lf_error *err)
+{
+    json_error_t je;
+    json_t *root;
+    lf_paramset *ps;
+    if (!text) {
+        lf_error_set(err, LF_EINTERNAL, "lf_paramset_parse: NULL text");
+        return NULL;
+    }
+    if (!name)
+        name = "(string)";
+    root = json_loads(text, JSON_REJECT_DUPLICATES, &je);
+    if (!root) {
+        lf_error_set(err, LF_EDATA, "%s:%d:%d: malformed JSON: %s", name, je.line, je.column,
+                     je.text);
+        return NULL;
+    }
+    ps = from_json(root, name, err);
+    json_decref(root);
+    return ps;
+}
+
+lf_paramset *lf_paramset_read(const char *path, lf_error *err)
+{
+    FILE *fp;
+    char *buf = NULL;
+    size_t cap = 0, len = 0;
+    lf_paramset *ps = NULL;
+    if (!path) {
+        lf_error_set(err, LF_EINTERNAL, "lf_paramset_read: NULL path");
+        return NULL;
+    }
+    fp = fopen(path, "rb");
+    if (!fp) {
+        lf_error_set(err, LF_ENOINPUT, "%s: cannot open the parameter file: %s", path,
+                     strerror(errno));
+        return NULL;
+    }
+    for (;;) {
+        size_t got;
+        if (len + 4096 + 1 > cap) {
+            size_t ncap = cap ? 2 * cap : 65536;
+            char *nb;
+            if (ncap > ((size_t)64 << 20)) {
+                lf_error_set(err, LF_EDATA, "%s: a parameter file over 64 MiB is not a parameter file", path);
+                goto done;
+            }
+            nb = realloc(buf, ncap);
+            if (!nb) {
+                lf_error_set(err, LF_EINTERNAL, "out of memory");
+                goto done;
+            }
+            buf = nb;
+            cap = ncap;
+        }
+        got = fread(buf + len, 1, cap - len - 1, fp);
+        len += got;
+        if (got == 0)
+            break;
+    }
+    if (ferror(fp)) {
+        lf_error_set(err, LF_ENOINPUT, "%s: cannot read the parameter file", path);
+        goto done;
+    }
+    buf[len] = '\0';
+    if (memchr(buf, '\0', len)) {
+        lf_error_set(err, LF_EDATA, "%s: looks like a binary file, not a JSON parameter file", path);
+        goto done;
+    }
+    ps = lf_paramset_parse(buf, path, err);
+done:
+    fclose(fp);
+    free(buf);
+    return ps;
+}
+
+static int set_new(json_t *o, const char *key, json_t *v)
+{
+    return v ? json_object_set_new(o, key, v) : -1;
+}
+
+char *lf_paramset_dump(const lf_paramset *ps, lf_error *err)
+{
+    json_t *root, *params, *tool;
+    char *out = NULL;
+    size_t i;
+    if (!ps) {
+        lf_error_set(err, LF_EINTERNAL, "lf_paramset_dump: NULL set");
+        return NULL;
+    }
+    root = ps->doc_ ? json_deep_copy((json_t *)ps->doc_) : json_object();
+    if (!root)
+        goto oom;
+    /* Keep "format" and "model" first for new documents. */
+    set_new(root, "format", json_string(LF_PARAMS_FORMAT));
+    set_new(root, "model", json_string(ps->model->name));
+    params = json_object_get(root, "parameters");
+    if (!json_is_object(params)) {
+        params = json_object();
+        if (!params || json_object_set_new(root, "parameters", params))
+            goto oom;
+    }
+    for (i = 0; i < ps->model->np; i++) {
+        const lf_param_info *pi = &ps->model->param[i];
+        json_t *jp = json_object_get(params, pi->name);
+        if (!json_is_object(jp)) {
+            jp = json_object();
+            if (!jp || json_object_set_new(params, pi->name, jp))
+                goto oom;
+        }
+        set_new(jp, "value", json_real(ps->value[i]));
+        set_new(jp, "unit", json_string(pi->unit));
+        if (isfinite(ps->stderr_[i]))
+            set_new(jp, "stderr", json_real(ps->stderr_[i]));
+        else
+            json_object_del(jp, "stderr");
+        if (isfinite(ps->ci_lo[i]) && isfinite(ps->ci_hi[i]))
+            set_new(jp, "ci95", json_pack("[ff]", ps->ci_lo[i], ps->ci_hi[i]));
+        else
+            json_object_del(jp, "ci95");
+        if (ps->identifiable[i] >= 0)
+            set_new(jp, "identifiable", json_boolean(ps->identifiable[i]));
+        else
+            json_object_del(jp, "identifiable");
+        if (ps->fixed[i])
+            set_new(jp, "fixed", json_true());
+        else if (json_object_get(jp, "fixed"))
+            set_new(jp, "fixed", json_false());
+    }
+    if (ps->fit.present) {
+        json_t *jf = json_pack("{s:I,s:f,s:f,s:f,s:f,s:f,s:s,s:I,s:f}", "n",
+                               (json_int_t)ps->fit.n, "ssr", ps->fit.ssr, "rms", ps->fit.rms,
+                               "rel_rms", ps->fit.rel_rms, "aic", ps->fit.aic, "bic",
+                               ps->fit.bic, "method", ps->fit.method, "evaluations",
+                               (json_int_t)ps->fit.evaluations, "seconds", ps->fit.seconds);
+        if (!jf || json_object_set_new(root, "fit", jf))
+            goto oom;
+    }
+    if (ps->ndata) {
+        json_t *ja = json_array();
+        if (!ja)
+            goto oom;
+        for (i = 0; i < ps->ndata; i++)
+            json_array_append_new(ja, json_pack("{s:s,s:s,s:I}", "path", ps->data[i].path,
+                                                "sha256", ps->data[i].sha256, "samples",
+                                                (json_int_t)ps->data[i].samples));
+        json_object_set_new(root, "data", ja);
+    }
+    tool = json_pack("{s:s,s:s}", "name", "lugrefit", "version", lf_version());
+    if (!tool || json_object_set_new(root, "tool", tool))
+        goto oom;
+    out = json_dumps(root, JSON_INDENT(2) | JSON_REAL_PRECISION(17));
+    json_decref(root);
+    if (!out)
+        lf_error_set(err, LF_EINTERNAL, "cannot serialise the parameter set (non-finite value?)");
+    return out;
+oom:
+    json_decref(root);
+    lf_error_set(err, LF_EINTERNAL, "out of memory writing a parameter set");
+    return NULL;
+}
+
+int lf_paramset_write(const lf_paramset *ps, const char *path, lf_error *err)
+{
+    char *text = lf_paramset_dump(ps, err);
+    size_t n;
+    int rc;
+    if (!text)
+        return err ? err->status : LF_EINTERNAL;
+    n = strlen(text);
+    text[n] = '\0';
+    {
+        lf_atomic *a = lf_atomic_open(path, err);
+        if (!a) {
+            free(text);
+            return LF_ECANTCREAT;
+        }
+        fputs(text, lf_atomic_stream(a));
+        fputc('\n', lf_atomic_stream(a));
+        rc = lf_atomic_commit(a, err);
+    }
+    free(text);
+    return rc;
+}
+
+int lf_paramset_get(const lf_paramset *ps, const char *name, double *value, lf_error *err)
+{
+    int k = ps && name ? lf_model_index(ps->model, name) : -1;
+    if (k < 0)
+        return lf_error_set(err, LF_EUSAGE, "model '%s' has no parameter '%s'",
+                            ps ? ps->model->name : "?", name ? name : "(null)");
+    *value = ps->value[k];
+    return LF_OK;
+}
+
+int lf_paramset_set(lf_paramset *ps, const char *name, double value, lf_error *err)
+{
+    int k = ps && name ? lf_model_index(ps->model, name) : -1;
+    if (k < 0)
+        return lf_error_set(err, LF_EUSAGE, "model '%s' has no parameter '%s'",
+                            ps ? ps->model->name : "?", name ? name : "(null)");
+    ps->value[k] = value;
+    return LF_OK;
+}
+
+int lf_paramset_add_data(lf_paramset *ps, const char *path, const char *sha256,
+                         size_t samples, lf_error *err)
+{
+    lf_data_ref *nd;
+    if (!ps || !path)
+        return lf_error_set(err, LF_EINTERNAL, "lf_paramset_add_data: NULL argument");
+    nd = realloc(ps->data, (ps->ndata + 1) * sizeof *nd);
+    if (!nd)
+        return lf_error_set(err, LF_EINTERNAL, "out of memory");
+    ps->data = nd;
+    nd[ps->ndata].path = dupstr(path);
+    if (!nd[ps->ndata].path)
+        return lf_error_set(err, LF_EINTERNAL, "out of memory");
+    snprintf(nd[ps->ndata].sha256, sizeof nd[ps->ndata].sha256, "%s", sha256 ? sha256 : "");
+    nd[ps->ndata].samples = samples;
+    ps->ndata++;
+    return LF_OK;
+}

@@ -1,0 +1,87 @@
+/* lugrefit — the exact zero-order-hold replay of the LuGre model. */
+#include "lugrefit/replay.h"
+
+#include <math.h>
+#include <stdlib.h>
+
+#include "replay/kernel.h"
+
+int lf_replay(const lf_model *m, const double *p, const lf_history *h,
+              double *force, double *z, lf_error *err)
+{
+    int rc;
+    if (!m || !p || !h || !force)
+        return lf_error_set(err, LF_EINTERNAL, "lf_replay: NULL argument");
+    if (h->n < 1)
+        return lf_error_set(err, LF_EDATA, "empty history");
+    if ((rc = lf_model_check(m, p, err)) != LF_OK)
+        return rc;
+    lf_kernel_replay(p, h->t, h->v, h->n, force, z);
+    if (!isfinite(force[h->n - 1]))
+        return lf_error_set(err, LF_EINTERNAL, "the replay produced a non-finite force");
+    return LF_OK;
+}
+
+int lf_replay_ssr(const lf_model *m, const double *p, const lf_history *h,
+                  double *ssr, size_t *n_used, lf_error *err)
+{
+    int rc;
+    double s;
+    if (!m || !p || !h || !ssr)
+        return lf_error_set(err, LF_EINTERNAL, "lf_replay_ssr: NULL argument");
+    if (!h->f)
+        return lf_error_set(err, LF_EDATA, "the history has no measured force");
+    if ((rc = lf_model_check(m, p, err)) != LF_OK)
+        return rc;
+    s = lf_kernel_ssr(p, h->t, h->v, h->f, h->mask, h->n);
+    if (!isfinite(s))
+        return lf_error_set(err, LF_EINTERNAL, "the sum of squared residuals is not finite");
+    *ssr = s;
+    if (n_used)
+        *n_used = lf_history_count(h);
+    return LF_OK;
+}
+
+int lf_replay_ssr_batch(const lf_model *m, const double *P, size_t nsets,
+                        const lf_history *h, double *ssr, lf_error *err)
+{
+    long k;
+    if (!m || (!P && nsets) || !h || (!ssr && nsets))
+        return lf_error_set(err, LF_EINTERNAL, "lf_replay_ssr_batch: NULL argument");
+    if (!h->f)
+        return lf_error_set(err, LF_EDATA, "the history has no measured force");
+#pragma omp parallel for schedule(dynamic, 1)
+    for (k = 0; k < (long)nsets; k++) {
+        const double *p = P + (size_t)k * m->np;
+        if (lf_model_check(m, p, NULL) != LF_OK)
+            ssr[k] = NAN;
+        else
+            ssr[k] = lf_kernel_ssr(p, h->t, h->v, h->f, h->mask, h->n);
+    }
+    return LF_OK;
+}
+
+int lf_replay_stats_compute(const lf_history *h, const double *force_model,
+                            lf_replay_stats *st, lf_error *err)
+{
+    size_t i, n = 0;
+    double ssr = 0.0, ff = 0.0;
+    if (!h || !force_model || !st)
+        return lf_error_set(err, LF_EINTERNAL, "lf_replay_stats_compute: NULL argument");
+    if (!h->f)
+        return lf_error_set(err, LF_EDATA, "the history has no measured force");
+    for (i = 0; i < h->n; i++) {
+        double r;
+        if (h->mask && !h->mask[i])
+            continue;
+        r = h->f[i] - force_model[i];
+        ssr += r * r;
+        ff += h->f[i] * h->f[i];
+        n++;
+    }
+    st->n = n;
+    st->ssr = ssr;
+    st->rms = n ? sqrt(ssr / (double)n) : NAN;
+    st->rel_rms = ff > 0.0 ? sqrt(ssr / ff) : NAN;
+    return LF_OK;
+}

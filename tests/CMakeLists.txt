@@ -1,0 +1,26 @@
+pkg_check_modules(CMOCKA REQUIRED IMPORTED_TARGET cmocka)
+
+# One cmocka program per module: tests/test_<module>.c
+file(GLOB LF_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.c)
+foreach(src ${LF_TEST_SOURCES})
+  get_filename_component(name ${src} NAME_WE)
+  add_executable(${name} ${src} ${CMAKE_CURRENT_SOURCE_DIR}/support/testutil.c)
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support
+                             ${PROJECT_SOURCE_DIR}/lib)
+  target_compile_definitions(${name} PRIVATE _POSIX_C_SOURCE=200809L
+    LF_TEST_SRCDIR="${PROJECT_SOURCE_DIR}"
+    LF_TEST_BINDIR="${CMAKE_BINARY_DIR}")
+  target_link_libraries(${name} PRIVATE lugrefit PkgConfig::CMOCKA PkgConfig::GSL m)
+  set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+  add_test(NAME ${name} COMMAND ${name})
+  set_tests_properties(${name} PROPERTIES ENVIRONMENT "CMOCKA_MESSAGE_OUTPUT=stdout")
+endforeach()
+
+# End-to-end tests of the program: tests/cli/*.sh, run with the binary path.
+file(GLOB LF_CLI_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.sh)
+foreach(script ${LF_CLI_TESTS})
+  get_filename_component(name ${script} NAME_WE)
+  add_test(NAME cli_${name}
+           COMMAND bash ${script} $<TARGET_FILE:lugrefit_cli> ${PROJECT_SOURCE_DIR}
+                   ${CMAKE_CURRENT_BINARY_DIR}/cli-work/${name})
+endforeach()

@@ -1,0 +1,244 @@
+/* Shared flag parsing and printing for the subcommands. */
+#include "common.h"
+
+#include <math.h>
+#include <stdarg.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+#include <unistd.h>
+
+#include "lugrefit/units.h"
+
+int tool_fail(const lf_error *err)
+{
+    fprintf(stderr, "lugrefit: %s\n", err->msg[0] ? err->msg : lf_status_string(err->status));
+    return err->status ? err->status : LF_EINTERNAL;
+}
+
+int tool_usage_error(const char *cmd, const char *fmt, ...)
+{
+    va_list ap;
+    fputs("lugrefit: ", stderr);
+    va_start(ap, fmt);
+    vfprintf(stderr, fmt, ap);
+    va_end(ap);
+    fprintf(stderr, " (see 'lugrefit %s --help')\n", cmd);
+    return LF_EUSAGE;
+}
+
+int tool_is_help(const char *arg)
+{
+    return strcmp(arg, "-h") == 0 || strcmp(arg, "--help") == 0;
+}
+
+int tool_flag(char **argv, int i, const char *name) { return strcmp(argv[i], name) == 0; }
+
+int tool_flag_value(int argc, char **argv, int *i, const char *name, const char **value)
+{
+    const char *a = argv[*i];
+    size_t n = strlen(name);
+    if (strncmp(a, name, n) != 0)
+        return 0;
+    if (a[n] == '=') {
+        *value = a + n + 1;
+        return 1;
+    }
+    if (a[n] != '\0')
+        return 0;
+    if (*i + 1 >= argc) {
+        fprintf(stderr, "lugrefit: %s needs a value\n", name);
+        return -1;
+    }
+    *value = argv[++*i];
+    return 1;
+}
+
+const char tool_data_flags_help[] =
+    "data selection and velocity (every command that reads data):\n"
+    "  --window T0:T1        use only samples with T0 <= t <= T1 [s] (either end may be empty)\n"
+    "  --max-stroke L        residuals count only where |stroke| < L (e.g. 0.2in, 5mm; a bare\n"
+    "                        number is in metres); the model is still stepped through every sample\n"
+    "  --smooth W|auto       zero-phase smoothing of the stroke before differencing: a local\n"
+    "                        quadratic fit with a Gaussian kernel of width W seconds; 'auto'\n"
+    "                        picks W from the stroke's own quantisation step and noise\n"
+    "  --velocity difference|measured\n"
+    "                        'difference' (default): stroke difference over each time step;\n"
+    "                        'measured': the file's velocity column\n"
+    "  --units time=s,stroke=in,force=kip\n"
+    "                        units for columns whose header gives none\n"
+    "  --quiet               no notes on stderr\n";
+
+int tool_data_flag(int argc, char **argv, int *i, tool_data_flags *df)
+{
+    int r;
+    if (tool_flag(argv, *i, "--quiet")) {
+        df->quiet = 1;
+        return 1;
+    }
+    if ((r = tool_flag_value(argc, argv, i, "--window", &df->window)) != 0)
+        return r;
+    if ((r = tool_flag_value(argc, argv, i, "--max-stroke", &df->max_stroke)) != 0)
+        return r;
+    if ((r = tool_flag_value(argc, argv, i, "--smooth", &df->smooth)) != 0)
+        return r;
+    if ((r = tool_flag_value(argc, argv, i, "--velocity", &df->velocity)) != 0)
+        return r;
+    if ((r = tool_flag_value(argc, argv, i, "--units", &df->units)) != 0)
+        return r;
+    return 0;
+}
+
+static int parse_window(const char *s, double *t0, double *t1, lf_error *err)
+{
+    const char *colon = strchr(s, ':');
+    char *end;
+    *t0 = -INFINITY;
+    *t1 = INFINITY;
+    if (!colon)
+        return lf_error_set(err, LF_EUSAGE, "--window '%s': expected T0:T1 in seconds", s);
+    if (colon != s) {
+        *t0 = strtod(s, &end);
+        if (end != colon)
+            return lf_error_set(err, LF_EUSAGE, "--window '%s': '%.*s' is not a number", s,
+                                (int)(colon - s), s);
+    }
+    if (colon[1]) {
+        *t1 = strtod(colon + 1, &end);
+        if (*end)
+            return lf_error_set(err, LF_EUSAGE, "--window '%s': '%s' is not a number", s, colon + 1);
+    }
+    return LF_OK;
+}
+
+int tool_load_history(const char *path, const tool_data_flags *df, int require_force,
+                      lf_history **out, lf_error *err)
+{
+    lf_csv_options opt;
+    char *units_store = NULL;
+    lf_history *h = NULL;
+    int rc;
+
+    *out = NULL;
+    lf_csv_default_options(&opt);
+    opt.require_force = require_force;
+    if (df->units && (rc = lf_csv_parse_units_flag(df->units, &opt, &units_store, err)) != LF_OK)
+        goto fail;
+    h = lf_csv_read(path, &opt, err);
+    if (!h) {
+        rc = err->status;
+        goto fail;
+    }
+    if (df->window) {
+        double t0, t1;
+        if ((rc = parse_window(df->window, &t0, &t1, err)) != LF_OK)
+            goto fail;
+        if ((rc = lf_history_window(h, t0, t1, err)) != LF_OK)
+            goto fail;
+    }
+    if (df->velocity && strcmp(df->velocity, "measured") == 0) {
+        if ((rc = lf_history_use_measured_velocity(h, err)) != LF_OK)
+            goto fail;
+        if (df->smooth) {
+            rc = lf_error_set(err, LF_EUSAGE, "--smooth applies to a differenced stroke; "
+                                              "it cannot be combined with --velocity measured");
+            goto fail;
+        }
+    } else if (df->velocity && strcmp(df->velocity, "difference") != 0) {
+        rc = lf_error_set(err, LF_EUSAGE, "--velocity '%s': expected 'difference' or 'measured'",
+                          df->velocity);
+        goto fail;
+    }
+    if (df->smooth) {
+        double w;
+        if (strcmp(df->smooth, "auto") == 0) {
+            lf_stroke_quality q;
+            if ((rc = lf_history_stroke_quality(h, &q, err)) != LF_OK)
+                goto fail;
+            w = q.width;
+            if (!df->quiet)
+                fprintf(stderr,
+                        "lugrefit: --smooth auto: stroke step %.3g m, noise %.3g m, dt %.3g s "
+                        "-> width %.3g s\n",
+                        q.quantum, q.noise, q.dt, w);
+        } else {
+            char *end;
+            w = strtod(df->smooth, &end);
+            if (*end || !(w >= 0.0) || !isfinite(w)) {
+                rc = lf_error_set(err, LF_EUSAGE,
+                                  "--smooth '%s': expected a width in seconds or 'auto'", df->smooth);
+                goto fail;
+            }
+        }
+        if ((rc = lf_history_smooth(h, w, err)) != LF_OK)
+            goto fail;
+    }
+    if (df->max_stroke) {
+        double L;
+        int has_unit;
+        if (lf_quantity_parse(df->max_stroke, LF_DIM_LENGTH, &L, &has_unit) != 0) {
+            rc = lf_error_set(err, LF_EUSAGE, "--max-stroke '%s': expected a length such as 0.2in",
+                              df->max_stroke);
+            goto fail;
+        }
+        if ((rc = lf_history_max_stroke(h, L, err)) != LF_OK)
+            goto fail;
+    }
+    if (!df->quiet && h->columns[0])
+        fprintf(stderr, "lugrefit: %s: %zu samples; %s\n", path, h->n, h->columns);
+    free(units_store);
+    *out = h;
+    return LF_OK;
+fail:
+    free(units_store);
+    lf_history_free(h);
+    return rc;
+}
+
+int tool_stderr_is_tty(void) { return isatty(STDERR_FILENO); }
+
+double tool_now(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+void tool_progress_init(tool_progress *p, const char *label)
+{
+    p->start = tool_now();
+    p->enabled = tool_stderr_is_tty();
+    p->drawn = 0;
+    p->label = label;
+}
+
+int tool_progress_cb(void *ctx, size_t done, size_t total)
+{
+    tool_progress *p = ctx;
+    double el;
+    int width = 30, k;
+    if (!p || !p->enabled || !total)
+        return 0;
+    el = tool_now() - p->start;
+    if (el < 1.0)
+        return 0;
+    k = (int)((double)width * (double)done / (double)total);
+    fprintf(stderr, "\r%s [", p->label ? p->label : "working");
+    for (int j = 0; j < width; j++)
+        fputc(j < k ? '#' : '.', stderr);
+    fprintf(stderr, "] %3.0f%%  %.1f s", 100.0 * (double)done / (double)total, el);
+    if (done > 0 && done < total)
+        fprintf(stderr, ", ~%.0f s left", el * (double)(total - done) / (double)done);
+    fputs("   ", stderr);
+    fflush(stderr);
+    p->drawn = 1;
+    return 0;
+}
+
+void tool_progress_end(tool_progress *p)
+{
+    if (p && p->drawn) {
+        fputc('\n', stderr);
+        p->drawn = 0;
+    }
+}

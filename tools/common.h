@@ -1,0 +1,85 @@
+/* Shared flag parsing and printing for the lugrefit subcommands.
+ * tools/ only parses flags and prints; all computation is in lib/. */
+#ifndef LF_TOOLS_COMMON_H
+#define LF_TOOLS_COMMON_H
+
+#include <stddef.h>
+#include <stdio.h>
+
+#include "lugrefit/csv.h"
+#include "lugrefit/history.h"
+#include "lugrefit/status.h"
+
+/* Each subcommand: argv[0] is the subcommand name; returns the exit code. */
+int cmd_synth(int argc, char **argv);
+int cmd_replay(int argc, char **argv);
+int cmd_surface(int argc, char **argv);
+int cmd_bench(int argc, char **argv);
+
+/* Prints "lugrefit: MESSAGE" to stderr and returns the status (exit code). */
+int tool_fail(const lf_error *err);
+
+/* Prints "lugrefit: fmt..." plus a hint to run --help; returns LF_EUSAGE. */
+int tool_usage_error(const char *cmd, const char *fmt, ...)
+#if defined(__GNUC__)
+    __attribute__((format(printf, 2, 3)))
+#endif
+    ;
+
+/* Flag matching.  Accepts "--name VALUE" and "--name=VALUE".
+ * Returns 1 and sets *value (and advances *i) when argv[*i] is that flag,
+ * 0 when it is another flag, -1 when the value is missing (an error message
+ * has been printed; return LF_EUSAGE). */
+int tool_flag_value(int argc, char **argv, int *i, const char *name,
+                    const char **value);
+
+/* 1 when argv[i] is exactly the boolean flag `name`. */
+int tool_flag(char **argv, int i, const char *name);
+
+/* 1 when argv[i] is -h or --help. */
+int tool_is_help(const char *arg);
+
+/* The data-reading flags every command that reads data takes (SPEC §2). */
+typedef struct tool_data_flags {
+    const char *window;     /* "T0:T1" seconds */
+    const char *max_stroke; /* "0.2in" */
+    const char *smooth;     /* "SECONDS" or "auto" */
+    const char *velocity;   /* "difference" (default) or "measured" */
+    const char *units;      /* "time=s,stroke=in,force=kip" */
+    int quiet;              /* --quiet: no notes on stderr */
+} tool_data_flags;
+
+/* Consumes one of --window --max-stroke --smooth --velocity --units --quiet
+ * at argv[*i].  Same return convention as tool_flag_value. */
+int tool_data_flag(int argc, char **argv, int *i, tool_data_flags *df);
+
+/* The help text block describing the data flags (for --help). */
+extern const char tool_data_flags_help[];
+
+/* Reads a CSV and applies the data flags in SPEC order (window, velocity
+ * choice, smoothing, max-stroke).  Prints a one-line note on stderr naming
+ * the columns used (unless quiet).  require_force: the command needs the
+ * force column.  Returns LF_OK and *out, or an error status (err filled). */
+int tool_load_history(const char *path, const tool_data_flags *df,
+                      int require_force, lf_history **out, lf_error *err);
+
+/* 1 when stderr is a terminal (progress bars are drawn only then). */
+int tool_stderr_is_tty(void);
+
+/* Progress callback for long library work: draws a bar on stderr when it
+ * is a terminal and the work has run longer than one second.  ctx must
+ * point to a tool_progress initialised with tool_progress_init. */
+typedef struct tool_progress {
+    double start;     /* monotonic seconds */
+    int enabled;      /* stderr is a tty */
+    int drawn;        /* something was drawn (needs a final newline) */
+    const char *label;
+} tool_progress;
+void tool_progress_init(tool_progress *p, const char *label);
+int tool_progress_cb(void *ctx, size_t done, size_t total);
+void tool_progress_end(tool_progress *p);
+
+/* Monotonic clock [s]. */
+double tool_now(void);
+
+#endif

@@ -1,0 +1,67 @@
+/* lugrefit — the command-line program: git-style subcommand dispatch. */
+#include <stdio.h>
+#include <string.h>
+
+#include "common.h"
+#include "lugrefit/status.h"
+
+typedef struct {
+    const char *name;
+    int (*fn)(int, char **);
+    const char *summary;
+} command;
+
+static const command commands[] = {
+    {"synth", cmd_synth, "make a synthetic test history (stroke program + model force + noise)"},
+    {"replay", cmd_replay, "model force for a measured stroke, beside the measured force"},
+    {"surface", cmd_surface, "sum of squared residuals over a 1-D or 2-D parameter grid"},
+    {"bench", cmd_bench, "speed figures on a synthetic 12,000-sample history"},
+};
+
+static void usage(FILE *fp)
+{
+    size_t i;
+    fprintf(fp,
+            "usage: lugrefit COMMAND [ARGS...]\n"
+            "       lugrefit COMMAND --help\n"
+            "       lugrefit --version\n\n"
+            "Identifies LuGre friction-model parameters from damper test data\n"
+            "(time, stroke, force CSV exports) and replays the model.\n\n"
+            "commands:\n");
+    for (i = 0; i < sizeof commands / sizeof *commands; i++)
+        fprintf(fp, "  %-9s %s\n", commands[i].name, commands[i].summary);
+    fprintf(fp, "\nUnits: data files carry their units in the header (\"stroke [in]\");\n"
+                "everything inside lugrefit and every parameter file is SI.\n"
+                "Exit codes: 0 ok, 64 usage, 65 bad data, 66 missing input,\n"
+                "70 internal/solver failure, 73 output cannot be created.\n");
+}
+
+int main(int argc, char **argv)
+{
+    size_t i;
+    if (argc < 2) {
+        usage(stderr);
+        return LF_EUSAGE;
+    }
+    if (strcmp(argv[1], "--version") == 0 || strcmp(argv[1], "version") == 0) {
+        printf("lugrefit %s\n", lf_version());
+        return 0;
+    }
+    if (tool_is_help(argv[1]) || strcmp(argv[1], "help") == 0) {
+        if (argc > 2 && strcmp(argv[1], "help") == 0) {
+            char help[] = "--help";
+            char *sub[] = {argv[2], help, NULL};
+            for (i = 0; i < sizeof commands / sizeof *commands; i++)
+                if (strcmp(argv[2], commands[i].name) == 0)
+                    return commands[i].fn(2, sub);
+        }
+        usage(stdout);
+        return 0;
+    }
+    for (i = 0; i < sizeof commands / sizeof *commands; i++)
+        if (strcmp(argv[1], commands[i].name) == 0)
+            return commands[i].fn(argc - 1, argv + 1);
+    fprintf(stderr, "lugrefit: unknown command '%s' (run 'lugrefit --help' for the list)\n",
+            argv[1]);
+    return LF_EUSAGE;
+}
