@@ -7,49 +7,74 @@
 #include <string.h>
 
 /* Local quadratic regression with a Gaussian kernel (sd = width/2, cut at
- * ±1.5·width) evaluated at every sample: out[i] = fitted value at t[i]. */
+ * ±1.5·width) at sample i.  Returns the fitted value and, in *lev, the
+ * weight of x[i] in its own fit (the smoother's diagonal, for Cp).
+ * *lo / *hi carry the window between calls with increasing i. */
+static double lq_point(const double *t, const double *x, size_t n, size_t i, double width,
+                       size_t *lo, size_t *hi, double *lev)
+{
+    /* the cut is widened by a hair so that rounding of t never includes a
+     * sample on one side only: the kernel stays symmetric (zero phase) */
+    const double sd = 0.5 * width, cut = 1.5 * width * (1.0 + 1e-9);
+    const double inv2s2 = 1.0 / (2.0 * sd * sd);
+    double s0 = 0, s1 = 0, s2 = 0, s3 = 0, s4 = 0, b0 = 0, b1 = 0, b2 = 0;
+    size_t j;
+    while (t[i] - t[*lo] > cut)
+        (*lo)++;
+    if (*hi < i)
+        *hi = i;
+    while (*hi + 1 < n && t[*hi + 1] - t[i] <= cut)
+        (*hi)++;
+    for (j = *lo; j <= *hi; j++) {
+        double d = t[j] - t[i], u = d / width, w = exp(-d * d * inv2s2);
+        double y = x[j] - x[i], wu = w * u, wu2 = wu * u;
+        s0 += w;
+        s1 += wu;
+        s2 += wu2;
+        s3 += wu2 * u;
+        s4 += wu2 * u * u;
+        b0 += w * y;
+        b1 += wu * y;
+        b2 += wu2 * y;
+    }
+    if (*hi - *lo + 1 >= 3) {
+        /* Solve [s0 s1 s2; s1 s2 s3; s2 s3 s4] c = b for c0 (Cramer). */
+        double c00 = s2 * s4 - s3 * s3;
+        double det = s0 * c00 - s1 * (s1 * s4 - s3 * s2) + s2 * (s1 * s3 - s2 * s2);
+        double scale = s0 * s2 * s4;
+        if (scale > 0 && fabs(det) > 1e-12 * scale) {
+            double d0 = b0 * c00 - s1 * (b1 * s4 - s3 * b2) + s2 * (b1 * s3 - s2 * b2);
+            *lev = c00 / det;
+            return x[i] + d0 / det;
+        }
+    }
+    *lev = s0 > 0 ? 1.0 / s0 : 1.0;
+    return x[i] + (s0 > 0 ? b0 / s0 : 0.0);
+}
+
 static void local_quadratic(const double *t, const double *x, size_t n, double width,
                             double *out)
 {
-    const double sd = 0.5 * width, cut = 1.5 * width;
-    const double inv2s2 = 1.0 / (2.0 * sd * sd);
     size_t i, lo = 0, hi = 0;
-    for (i = 0; i < n; i++) {
-        double s0 = 0, s1 = 0, s2 = 0, s3 = 0, s4 = 0, b0 = 0, b1 = 0, b2 = 0;
-        size_t j, cnt;
-        while (t[i] - t[lo] > cut)
-            lo++;
-        if (hi < i)
-            hi = i;
-        while (hi + 1 < n && t[hi + 1] - t[i] <= cut)
-            hi++;
-        cnt = hi - lo + 1;
-        for (j = lo; j <= hi; j++) {
-            double u = (t[j] - t[i]) / width, w = exp(-(t[j] - t[i]) * (t[j] - t[i]) * inv2s2);
-            double y = x[j] - x[i], wu = w * u, wu2 = wu * u;
-            s0 += w;
-            s1 += wu;
-            s2 += wu2;
-            s3 += wu2 * u;
-            s4 += wu2 * u * u;
-            b0 += w * y;
-            b1 += wu * y;
-            b2 += wu2 * y;
-        }
-        if (cnt >= 3) {
-            /* Solve [s0 s1 s2; s1 s2 s3; s2 s3 s4] c = b for c0 (Cramer). */
-            double det = s0 * (s2 * s4 - s3 * s3) - s1 * (s1 * s4 - s3 * s2) +
-                         s2 * (s1 * s3 - s2 * s2);
-            double scale = s0 * s2 * s4;
-            if (fabs(det) > 1e-12 * fabs(scale) && scale > 0) {
-                double d0 = b0 * (s2 * s4 - s3 * s3) - s1 * (b1 * s4 - s3 * b2) +
-                            s2 * (b1 * s3 - s2 * b2);
-                out[i] = x[i] + d0 / det;
-                continue;
-            }
-        }
-        out[i] = x[i] + (s0 > 0 ? b0 / s0 : 0.0);
+    double lev;
+    for (i = 0; i < n; i++)
+        out[i] = lq_point(t, x, n, i, width, &lo, &hi, &lev);
+}
+
+/* Mallows' Cp risk of the stroke smoother per sample, up to a constant:
+ * RSS/m + 2·σ²·(mean leverage), on every stride-th sample. */
+static double cp_risk(const double *t, const double *x, size_t n, double width, double sigma2,
+                      size_t stride)
+{
+    size_t i, lo = 0, hi = 0, m = 0;
+    double rss = 0.0, tr = 0.0, lev;
+    for (i = 0; i < n; i += stride) {
+        double r = x[i] - lq_point(t, x, n, i, width, &lo, &hi, &lev);
+        rss += r * r;
+        tr += lev;
+        m++;
     }
+    return rss / (double)m + 2.0 * sigma2 * tr / (double)m;
 }
 
 int lf_history_smooth(lf_history *h, double width, lf_error *err)
@@ -109,27 +134,60 @@ static double detect_quantum(const double *x, size_t n, double *work)
     return (double)ok >= 0.98 * (double)m ? q : 0.0;
 }
 
-static double rms_diff(const double *a, const double *b, size_t n)
+/* Width minimising Cp: a log grid, then golden section on log(width)
+ * between the best grid point's neighbours. */
+static double cp_width(const lf_history *h, double lo, double hi, double s2)
 {
-    double s = 0.0;
-    size_t i;
-    for (i = 0; i < n; i++)
-        s += (a[i] - b[i]) * (a[i] - b[i]);
-    return sqrt(s / (double)n);
+    enum { NGRID = 13 };
+    const size_t n = h->n, stride = n > 4000 ? n / 4000 : 1;
+    const double gr = 0.6180339887498949;
+    double wgrid[NGRID], rgrid[NGRID], a, b, c, d, fc, fd, best;
+    int k, kbest = 0, it;
+    for (k = 0; k < NGRID; k++) {
+        wgrid[k] = lo * pow(hi / lo, (double)k / (NGRID - 1));
+        rgrid[k] = cp_risk(h->t, h->x_raw, n, wgrid[k], s2, stride);
+        if (rgrid[k] < rgrid[kbest])
+            kbest = k;
+    }
+    best = wgrid[kbest];
+    a = log(wgrid[kbest > 0 ? kbest - 1 : 0]);
+    b = log(wgrid[kbest < NGRID - 1 ? kbest + 1 : NGRID - 1]);
+    c = b - gr * (b - a);
+    d = a + gr * (b - a);
+    fc = cp_risk(h->t, h->x_raw, n, exp(c), s2, stride);
+    fd = cp_risk(h->t, h->x_raw, n, exp(d), s2, stride);
+    for (it = 0; it < 8; it++) {
+        if (fc < fd) {
+            b = d;
+            d = c;
+            fd = fc;
+            c = b - gr * (b - a);
+            fc = cp_risk(h->t, h->x_raw, n, exp(c), s2, stride);
+        } else {
+            a = c;
+            c = d;
+            fc = fd;
+            d = a + gr * (b - a);
+            fd = cp_risk(h->t, h->x_raw, n, exp(d), s2, stride);
+        }
+    }
+    if (fmin(fc, fd) < rgrid[kbest])
+        best = exp(fc < fd ? c : d);
+    return best;
 }
 
 int lf_history_stroke_quality(const lf_history *h, lf_stroke_quality *q, lf_error *err)
 {
     size_t n, i, moving = 0, stalls = 0;
-    double *work = NULL, *sm = NULL, sigma_eff, lo, hi;
+    double *work = NULL, *tmp = NULL, sigma2;
     int rc = LF_OK;
-    if (!h || !q || h->n < 3)
-        return lf_error_set(err, LF_EDATA, "a stroke analysis needs at least 3 samples");
+    if (!h || !q || h->n < 5)
+        return lf_error_set(err, LF_EDATA, "a stroke analysis needs at least 5 samples");
     n = h->n;
     memset(q, 0, sizeof *q);
     work = malloc(n * sizeof *work);
-    sm = malloc(n * sizeof *sm);
-    if (!work || !sm) {
+    tmp = malloc(n * sizeof *tmp);
+    if (!work || !tmp) {
         rc = lf_error_set(err, LF_EINTERNAL, "out of memory");
         goto done;
     }
@@ -138,14 +196,25 @@ int lf_history_stroke_quality(const lf_history *h, lf_stroke_quality *q, lf_erro
     q->dt = median_inplace(work, n - 1);
     q->quantum = detect_quantum(h->x_raw, n, work);
 
-    /* White noise from second differences (robust: MAD), var(d2) = 6 σ². */
-    for (i = 1; i + 1 < n; i++)
-        work[i - 1] = h->x_raw[i + 1] - 2.0 * h->x_raw[i] + h->x_raw[i - 1];
-    for (i = 0; i + 2 < n; i++)
-        work[i] = fabs(work[i]);
-    q->noise = 1.4826 * median_inplace(work, n - 2) / sqrt(6.0);
-    if (q->quantum > 0.0 && q->noise < q->quantum / sqrt(12.0))
-        q->noise = 0.0; /* the second differences only saw the staircase */
+    /* White noise from fourth differences: var(d4) = 70·(σ² + q²/12) for
+     * independent errors; the signal's own share (its fourth derivative
+     * times dt⁴) is negligible at test rates.  A winsorised mean square
+     * keeps a few reversals or spikes from dominating. */
+    {
+        size_t m = 0;
+        double cap, ms = 0.0;
+        for (i = 2; i + 2 < n; i++) {
+            const double *x = h->x_raw;
+            double d4 = x[i - 2] - 4 * x[i - 1] + 6 * x[i] - 4 * x[i + 1] + x[i + 2];
+            work[m++] = d4 * d4;
+        }
+        memcpy(tmp, work, m * sizeof *tmp);
+        cap = 25.0 * median_inplace(tmp, m);
+        for (i = 0; i < m; i++)
+            ms += (cap > 0 && work[i] > cap) ? cap : work[i];
+        ms = ms / (double)m / 70.0 - q->quantum * q->quantum / 12.0;
+        q->noise = ms > 0.0 ? sqrt(ms) : 0.0;
+    }
 
     for (i = 1; i + 1 < n; i++) {
         double a = h->x_raw[i] - h->x_raw[i - 1], b = h->x_raw[i + 1] - h->x_raw[i];
@@ -157,37 +226,29 @@ int lf_history_stroke_quality(const lf_history *h, lf_stroke_quality *q, lf_erro
     }
     q->chatter = moving ? (double)stalls / (double)moving : 0.0;
 
-    /* Width by the discrepancy principle: the widest kernel whose smoothing
-     * removes no more than the record's own noise (white + quantisation). */
-    sigma_eff = sqrt(q->noise * q->noise + q->quantum * q->quantum / 12.0);
+    /* The width that minimises Mallows' Cp for the stroke: an unbiased
+     * estimate of the smoothed stroke's mean squared error, with
+     * σ² = white noise + q²/12.  The stroke error is what matters most for
+     * the force: while sticking F ≈ σ0·z and z follows the stroke. */
+    sigma2 = q->noise * q->noise + q->quantum * q->quantum / 12.0;
     q->width = 0.0;
-    if (sigma_eff > 0.0 && q->dt > 0.0) {
-        double span = h->t[n - 1] - h->t[0];
-        int it;
-        lo = 2.0 * q->dt;
-        hi = fmin(1.0, 0.05 * span);
-        if (hi > lo) {
-            local_quadratic(h->t, h->x_raw, n, hi, sm);
-            if (rms_diff(sm, h->x_raw, n) <= sigma_eff) {
-                q->width = hi;
-            } else {
-                local_quadratic(h->t, h->x_raw, n, lo, sm);
-                if (rms_diff(sm, h->x_raw, n) < sigma_eff) {
-                    for (it = 0; it < 30 && hi / lo > 1.02; it++) {
-                        double mid = sqrt(lo * hi);
-                        local_quadratic(h->t, h->x_raw, n, mid, sm);
-                        if (rms_diff(sm, h->x_raw, n) < sigma_eff)
-                            lo = mid;
-                        else
-                            hi = mid;
-                    }
-                    q->width = lo;
-                }
-            }
+    {
+        double xmin = h->x_raw[0], xmax = h->x_raw[0];
+        for (i = 1; i < n; i++) {
+            xmin = fmin(xmin, h->x_raw[i]);
+            xmax = fmax(xmax, h->x_raw[i]);
         }
+        /* a record clean to 1e-7 of its range needs no smoothing */
+        if (sqrt(sigma2) < 1e-7 * (xmax - xmin))
+            sigma2 = 0.0;
+    }
+    if (sigma2 > 0.0 && q->dt > 0.0) {
+        double lo = 2.0 * q->dt, hi = fmin(0.5, 0.05 * (h->t[n - 1] - h->t[0]));
+        if (hi > lo)
+            q->width = cp_width(h, lo, hi, sigma2);
     }
 done:
     free(work);
-    free(sm);
+    free(tmp);
     return rc;
 }
