@@ -24,3 +24,8 @@ install(TARGETS lugrefit EXPORT lugrefitTargets
         ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
         RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(DIRECTORY include/lugrefit DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+
+# The replay kernel is the hot loop: let the compiler vectorise its
+# preparation pass (it is written branch-free for that).
+set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/replay/kernel.c
+  PROPERTIES COMPILE_OPTIONS "-O3;-fno-math-errno;-fno-trapping-math")

@@ -17,6 +17,7 @@
 #include "lugrefit/history.h"
 #include "lugrefit/model.h"
 #include "lugrefit/replay.h"
+#include "replay/kernel.h"
 
 static const double P13[LF_P_NBASE] = {1.5762e9, 2.0e5, 1.7513e5, 53240.0, 62275.0, 3.048e-3};
 
@@ -269,6 +270,24 @@ static void test_ssr_and_stats(void **state)
     lf_model_free(m);
 }
 
+static void test_kernel_exp_matches_libm(void **state)
+{
+    /* the vectorisable exp of the kernel against libm over its domain */
+    double emax = 0.0, x;
+    int k;
+    (void)state;
+    for (k = 0; k <= 2000000; k++) {
+        x = -708.0 * (double)k / 2000000.0;
+        emax = fmax(emax, fabs(lf_exp_nonpos(x) - exp(x)) / exp(x));
+    }
+    for (x = -1e-3; x > -1e-300; x *= 0.5)
+        emax = fmax(emax, fabs(lf_exp_nonpos(x) - exp(x)) / exp(x));
+    print_message("  max relative error %.3g\n", emax);
+    assert_true(emax < 1e-15);
+    assert_true(lf_exp_nonpos(0.0) == 1.0);
+    assert_true(lf_exp_nonpos(-1e4) > 0.0 && lf_exp_nonpos(-1e4) < 1e-307);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -280,6 +299,7 @@ int main(void)
         cmocka_unit_test(test_exact_under_resampling),
         cmocka_unit_test(test_bounded_at_extreme_stiffness),
         cmocka_unit_test(test_ssr_and_stats),
+        cmocka_unit_test(test_kernel_exp_matches_libm),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

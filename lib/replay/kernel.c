@@ -1,0 +1,139 @@
+/* lugrefit — the replay inner loops (see kernel.h). */
+#include "replay/kernel.h"
+
+#include <math.h>
+#include <stdint.h>
+#include <string.h>
+
+#include "lugrefit/model.h"
+
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__) && \
+    !defined(__SANITIZE_ADDRESS__)
+#define LF_CLONES __attribute__((target_clones("avx2", "default")))
+#else
+#define LF_CLONES
+#endif
+
+#define LF_BLOCK 256
+
+static inline double exp_nonpos(double x)
+{
+    /* Cody–Waite: x = k·ln2 + r, |r| <= ln2/2; e^r by its Taylor series to
+     * r^13 (truncation < 4e-18); 2^k by building the exponent bits. */
+    const double shift = 0x1.8p52, log2e = 1.4426950408889634;
+    const double ln2_hi = 6.93147180369123816490e-01, ln2_lo = 1.90821492927058770002e-10;
+    double t, k, r, p, s;
+    uint64_t bits;
+    x = x < -708.0 ? -708.0 : x;
+    t = x * log2e + shift;
+    k = t - shift;
+    r = (x - k * ln2_hi) - k * ln2_lo;
+    p = 1.0 / 6227020800.0;
+    p = p * r + 1.0 / 479001600.0;
+    p = p * r + 1.0 / 39916800.0;
+    p = p * r + 1.0 / 3628800.0;
+    p = p * r + 1.0 / 362880.0;
+    p = p * r + 1.0 / 40320.0;
+    p = p * r + 1.0 / 5040.0;
+    p = p * r + 1.0 / 720.0;
+    p = p * r + 1.0 / 120.0;
+    p = p * r + 1.0 / 24.0;
+    p = p * r + 1.0 / 6.0;
+    p = p * r + 0.5;
+    p = p * r + 1.0;
+    p = p * r + 1.0;
+    memcpy(&bits, &t, sizeof bits);
+    /* low bits of t hold k (two's complement); 2^k = (k + 1023) << 52 */
+    bits = (bits + 1023u) << 52;
+    memcpy(&s, &bits, sizeof s);
+    return p * s;
+}
+
+double lf_exp_nonpos(double x) { return exp_nonpos(x); }
+
+/* Prepares samples [i0, i0+m) : e, c, a, zss.  tb = t + i0 - 1 and
+ * vb = v + i0, so that the loop indexes from 0. */
+LF_CLONES static void prepare(const double *restrict p, const double *restrict tb,
+                              const double *restrict vb, size_t m, double *restrict E,
+                              double *restrict C, double *restrict A, double *restrict Z)
+{
+    const double inv_vs = 1.0 / p[LF_P_VS], fc = p[LF_P_FC], df = p[LF_P_FS] - p[LF_P_FC];
+    const double s0 = p[LF_P_SIGMA0], inv_s0 = 1.0 / p[LF_P_SIGMA0];
+    size_t j;
+    for (j = 0; j < m; j++) {
+        double vi = vb[j], h = tb[j + 1] - tb[j];
+        double r = vi * inv_vs, r2 = r * r;
+        double g = fc + df * exp_nonpos(-r2);
+        double a = s0 * fabs(vi) / g;
+        double sgn = (double)((vi > 0.0) - (vi < 0.0));
+        double zss = sgn * g * inv_s0;
+        double e = exp_nonpos(-(a * h));
+        E[j] = e;
+        C[j] = (1.0 - e) * zss;
+        A[j] = a;
+        Z[j] = zss;
+    }
+}
+
+void lf_kernel_replay(const double *p, const double *t, const double *v, size_t n,
+                      double *force, double *zout)
+{
+    double E[LF_BLOCK], C[LF_BLOCK], A[LF_BLOCK], Z[LF_BLOCK];
+    const double s0 = p[LF_P_SIGMA0], s1 = p[LF_P_SIGMA1], s2 = p[LF_P_SIGMA2];
+    double z = 0.0;
+    size_t i0, j;
+    if (!n)
+        return;
+    force[0] = s2 * v[0];
+    if (zout)
+        zout[0] = 0.0;
+    for (i0 = 1; i0 < n; i0 += LF_BLOCK) {
+        size_t m = n - i0 < LF_BLOCK ? n - i0 : LF_BLOCK;
+        prepare(p, t + i0 - 1, v + i0, m, E, C, A, Z);
+        for (j = 0; j < m; j++) {
+            double zdot;
+            z = E[j] * z + C[j];
+            zdot = A[j] * (Z[j] - z);
+            force[i0 + j] = s0 * z + s1 * zdot + s2 * v[i0 + j];
+        }
+        if (zout) {
+            /* recompute z for the block (cheap) rather than slow the loop */
+            double zz = i0 > 1 ? zout[i0 - 1] : 0.0;
+            for (j = 0; j < m; j++) {
+                zz = E[j] * zz + C[j];
+                zout[i0 + j] = zz;
+            }
+        }
+    }
+}
+
+double lf_kernel_ssr(const double *p, const double *t, const double *v, const double *f,
+                     const unsigned char *mask, size_t n)
+{
+    double E[LF_BLOCK], C[LF_BLOCK], A[LF_BLOCK], Z[LF_BLOCK];
+    const double s0 = p[LF_P_SIGMA0], s1 = p[LF_P_SIGMA1], s2 = p[LF_P_SIGMA2];
+    double z = 0.0, ssr, r;
+    size_t i0, j;
+    if (!n)
+        return 0.0;
+    r = f[0] - s2 * v[0];
+    ssr = (!mask || mask[0]) ? r * r : 0.0;
+    for (i0 = 1; i0 < n; i0 += LF_BLOCK) {
+        size_t m = n - i0 < LF_BLOCK ? n - i0 : LF_BLOCK;
+        prepare(p, t + i0 - 1, v + i0, m, E, C, A, Z);
+        if (!mask) {
+            for (j = 0; j < m; j++) {
+                z = E[j] * z + C[j];
+                r = f[i0 + j] - (s0 * z + s1 * A[j] * (Z[j] - z) + s2 * v[i0 + j]);
+                ssr += r * r;
+            }
+        } else {
+            for (j = 0; j < m; j++) {
+                z = E[j] * z + C[j];
+                r = f[i0 + j] - (s0 * z + s1 * A[j] * (Z[j] - z) + s2 * v[i0 + j]);
+                ssr += mask[i0 + j] ? r * r : 0.0;
+            }
+        }
+    }
+    return ssr;
+}
