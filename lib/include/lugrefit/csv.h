@@ -14,6 +14,29 @@
  * or missing unit, non-numeric cell, NaN/Inf, time not strictly increasing,
  * ragged row, over-long line, binary content).  COL is the 1-based
  * character column where the offending field starts.
+ *
+ * Details of the reading (lib/io/csv.c):
+ *  - Comment lines ('#' as the first non-blank character) and blank lines
+ *    may stand anywhere; line numbers in messages count them.
+ *  - Line ends LF, CRLF or a lone CR.  The separator is the most frequent
+ *    of ',' ';' TAB outside quotes in the header line.  In ';'-separated
+ *    files a cell with one ',' and no '.' is read with a decimal comma.
+ *  - A header cell's unit: "name [u]", "name (u)", or "name_u" when the
+ *    part before an underscore is a role name ("v_cmd_V" is voltage in V;
+ *    "actuator_1" stays an ignored column).
+ *  - Every recognised column (voltage and velocity included) needs a
+ *    unit, from the header or from the matching opt->*_unit; when both
+ *    are present the header's unit is used.  A unit of another dimension
+ *    is an error, as are two columns of one role.
+ *  - Cells: strtod on the trimmed cell, nothing may follow the number.
+ *    Cells of ignored columns are not read (may be empty or text).  A row
+ *    whose cells are all empty (",,,") is skipped; empty fields past the
+ *    header's count (a trailing separator) are tolerated.
+ *  - A line longer than max_line, and a quoted field left open for more
+ *    than max_line bytes, are errors: memory stays bounded by max_line.
+ *  - A NUL byte anywhere, a header line that is not UTF-8 text (or has
+ *    control characters), or a UTF-16 byte-order mark: "looks like a
+ *    binary file".
  */
 #ifndef LUGREFIT_CSV_H
 #define LUGREFIT_CSV_H
@@ -45,15 +68,25 @@ void lf_csv_default_options(lf_csv_options *opt);
 /* Reads PATH into a new history: t, x_raw = x (SI), v by differencing, f
  * (if present), volt and v_meas if those columns exist, source = path,
  * sha256 of the file bytes, and `columns` describing which columns were
- * used and which were ignored.  opt may be NULL (defaults).  Returns NULL
- * with err filled on failure; the caller frees the result with
- * lf_history_free. */
+ * used and which were ignored, e.g.
+ *   "time [s] <- col 1 'time [s]', stroke [m] <- col 2 'displacement [in]',
+ *    force [N] <- col 3 'force [kip]'; velocity [in/s] (col 4) available
+ *    for --velocity measured; ignored: actuator_1 [lbf]"
+ * (a unit taken from the options is shown as "(--units in)").  opt may be
+ * NULL (defaults).  Returns NULL with err filled on failure (err may be
+ * NULL); the caller frees the result with lf_history_free.  A unit named
+ * in opt that is unknown or of the wrong dimension gives LF_EUSAGE. */
 lf_history *lf_csv_read(const char *path, const lf_csv_options *opt,
                         lf_error *err);
 
 /* Parses a --units specification "time=s,stroke=in,force=kip" into opt
  * (pointers into a copy kept in *storage, which the caller frees with
- * free()).  Returns LF_EUSAGE with a message on a bad specification. */
+ * free()).  Keys are the role names time, stroke, force, voltage,
+ * velocity or any of their header aliases; spaces around keys and units
+ * are ignored; other fields of opt are kept.  Returns LF_EUSAGE with a
+ * message on a bad specification (unknown role or unit, a unit of the
+ * wrong dimension, a role given twice, an empty specification); then opt
+ * and *storage are left unchanged. */
 int lf_csv_parse_units_flag(const char *spec, lf_csv_options *opt,
                             char **storage, lf_error *err);
 
