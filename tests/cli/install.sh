@@ -1,0 +1,53 @@
+#!/usr/bin/env bash
+# The installed package: program, library, headers, CMake config usable by
+# another project through find_package(lugrefit).
+# usage: install.sh LUGREFIT_BIN SRC_DIR WORK_DIR
+set -u
+BIN=$1 SRC=$2 W=$3
+B=$(cd "$(dirname "$BIN")/.." && pwd)
+rm -rf "$W" && mkdir -p "$W" && cd "$W" || exit 1
+pass=0 fail=0
+check() { if eval "$2"; then pass=$((pass + 1)); echo "ok   - $1"; else fail=$((fail + 1)); echo "FAIL - $1"; fi; }
+
+cmake --install "$B" --prefix "$W/prefix" > install.log 2>&1
+check "cmake --install succeeds" '[ $? = 0 ]'
+check "program installed" '[ -x prefix/bin/lugrefit ]'
+check "installed program runs" 'prefix/bin/lugrefit --version | grep -q lugrefit'
+check "headers installed" '[ -f prefix/include/lugrefit/replay.h ] && [ -f prefix/include/lugrefit/status.h ]'
+check "CMake package installed" 'ls prefix/lib*/cmake/lugrefit/lugrefitConfig.cmake >/dev/null 2>&1 || ls prefix/lib/*/cmake/lugrefit/lugrefitConfig.cmake >/dev/null 2>&1'
+check "datasets installed" 'ls prefix/share/lugrefit/datasets/friction-13kip.csv >/dev/null'
+
+mkdir -p consumer && cat > consumer/CMakeLists.txt <<'C'
+cmake_minimum_required(VERSION 3.18)
+project(consumer C)
+find_package(lugrefit REQUIRED)
+add_executable(consumer main.c)
+target_link_libraries(consumer PRIVATE lugrefit::lugrefit)
+C
+cat > consumer/main.c <<'C'
+#include <stdio.h>
+#include <lugrefit/model.h>
+#include <lugrefit/replay.h>
+int main(void)
+{
+    lf_error err;
+    lf_model *m = lf_model_alloc("lugre", &err);
+    lf_history *h = lf_history_alloc(3, 1, &err);
+    double p[LF_P_NBASE] = {1e8, 0, 0, 100, 120, 1e-3}, F[3];
+    int rc;
+    h->t[1] = 0.01; h->t[2] = 0.02; h->x[1] = 1e-6; h->x[2] = 2e-6;
+    lf_history_difference(h, NULL);
+    rc = lf_replay(m, p, h, F, NULL, &err);
+    printf("%s %d %.6g\n", lf_version(), rc, F[2]);
+    lf_history_free(h);
+    lf_model_free(m);
+    return rc;
+}
+C
+cmake -S consumer -B consumer/build -DCMAKE_PREFIX_PATH="$W/prefix" > consumer.log 2>&1 &&
+  cmake --build consumer/build >> consumer.log 2>&1
+check "a project builds against it with find_package(lugrefit)" '[ $? = 0 ]'
+out=$(LD_LIBRARY_PATH="$W/prefix/lib:$W/prefix/lib/x86_64-linux-gnu" consumer/build/consumer 2>&1)
+check "and runs a replay through it ($out)" '[ "${out%% *}" != "" ] && echo "$out" | grep -q " 0 "'
+echo "$pass passed, $fail failed"
+[ "$fail" = 0 ]
