@@ -13,6 +13,7 @@
 #define M_PI 3.14159265358979323846
 #endif
 
+#include "lugrefit/csv.h"
 #include "lugrefit/history.h"
 #include "lugrefit/model.h"
 #include "lugrefit/replay.h"
@@ -169,6 +170,44 @@ static void test_stroke_quality_finds_quantum_and_noise(void **state)
     lf_history_free(h);
 }
 
+static void test_quantum_of_a_symmetric_sine(void **state)
+{
+    /* sampled symmetrically, a sine never moves by a single step at its
+     * peaks: the smallest change is 2q, and q must still be found */
+    const double q = 1e-5 * 0.0254;
+    size_t n = 4001, i;
+    lf_history *h = lf_history_alloc(n, 0, NULL);
+    lf_stroke_quality sq;
+    (void)state;
+    for (i = 0; i < n; i++) {
+        h->t[i] = 0.005 * (double)i;
+        h->x_raw[i] = q * round(0.00508 * sin(2 * M_PI * 0.5 * h->t[i]) / q);
+    }
+    assert_int_equal(lf_history_stroke_quality(h, &sq, NULL), LF_OK);
+    assert_true(tu_close_rel(sq.quantum, q, 1e-6));
+    lf_history_free(h);
+}
+
+static void test_quantum_of_the_real_brfd_record(void **state)
+{
+    /* measured: an LVDT step of about 5.9e-5 in (PROVENANCE.md), slightly
+     * non-uniform across the range */
+    const char *path =
+        tu_shared_dataset("real/brfd-friction-damper/dataset-3_1Hz30lbtension1amplitude.csv");
+    lf_history *h;
+    lf_stroke_quality sq;
+    (void)state;
+    if (!path)
+        skip();
+    h = lf_csv_read(path, NULL, NULL);
+    assert_non_null(h);
+    assert_int_equal(lf_history_stroke_quality(h, &sq, NULL), LF_OK);
+    print_message("  BRFD stroke step %.4g in, noise %.3g in\n", sq.quantum / 0.0254,
+                  sq.noise / 0.0254);
+    assert_true(tu_close_rel(sq.quantum, 5.9e-5 * 0.0254, 0.02));
+    lf_history_free(h);
+}
+
 static void test_smooth_auto_on_quantised_stroke(void **state)
 {
     /* Acceptance: with the stroke quantised to 1e-4 in, replay at the true
@@ -199,6 +238,8 @@ int main(void)
         cmocka_unit_test(test_measured_velocity),
         cmocka_unit_test(test_smoothing_is_zero_phase_and_keeps_quadratics),
         cmocka_unit_test(test_stroke_quality_finds_quantum_and_noise),
+        cmocka_unit_test(test_quantum_of_a_symmetric_sine),
+        cmocka_unit_test(test_quantum_of_the_real_brfd_record),
         cmocka_unit_test(test_smooth_auto_on_quantised_stroke),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

@@ -107,31 +107,68 @@ static double median_inplace(double *a, size_t n)
     return n % 2 ? a[n / 2] : 0.5 * (a[n / 2 - 1] + a[n / 2]);
 }
 
-/* The transducer step: the smallest non-zero stroke change, accepted when
- * (nearly) every change is a whole multiple of it. */
+/* Refines a candidate step q on the small changes (below 12 q; work[] is
+ * sorted) by least squares, q = Σd / Σround(d/q), and returns the fraction
+ * of them that are whole multiples of it; *q is updated.  Large changes
+ * (fast motion) say nothing about the step and a slightly non-uniform
+ * converter would spoil them. */
+static double small_multiples_fraction(const double *work, size_t m, double *q)
+{
+    size_t i, ok = 0, cnt = 0;
+    int it;
+    for (it = 0; it < 3; it++) {
+        double sd = 0.0, sk = 0.0;
+        for (i = 0; i < m && work[i] < 12.0 * *q; i++) {
+            double k = floor(work[i] / *q + 0.5);
+            if (k >= 1.0) {
+                sd += work[i];
+                sk += k;
+            }
+        }
+        if (sk > 0.0)
+            *q = sd / sk;
+    }
+    for (i = 0; i < m && work[i] < 12.0 * *q; i++) {
+        double r = work[i] / *q;
+        cnt++;
+        if (fabs(r - floor(r + 0.5)) < 0.05)
+            ok++;
+    }
+    return cnt >= 20 ? (double)ok / (double)cnt : 0.0;
+}
+
+/* The transducer step: the largest q of which (nearly) every small
+ * non-zero stroke change is a whole multiple.  The smallest change seen
+ * may be a few steps (a symmetric sine never moves by one step at its
+ * peaks), so its divisors are tried too. */
 static double detect_quantum(const double *x, size_t n, double *work)
 {
-    size_t i, m = 0, ok = 0;
-    double q, span = 0.0;
+    size_t i, m = 0;
+    double span = 0.0, cand[2];
+    int c, k;
     for (i = 1; i < n; i++) {
         double d = fabs(x[i] - x[i - 1]);
         span = fmax(span, fabs(x[i]));
         if (d > 0.0)
             work[m++] = d;
     }
-    if (m < 10)
+    if (m < 20)
         return 0.0;
     qsort(work, m, sizeof *work, cmp_double);
-    /* the 0.5 % quantile guards against a stray tiny step from rounding */
-    q = work[m / 200];
-    if (!(q > 1e-9 * fmax(span, 1e-300)))
-        return 0.0;
-    for (i = 0; i < m; i++) {
-        double r = work[i] / q;
-        if (fabs(r - floor(r + 0.5)) < 0.02)
-            ok++;
+    /* the smallest change, and the 0.5 % quantile in case a stray tiny
+     * step (decimal rounding in the export) is the smallest */
+    cand[0] = work[0];
+    cand[1] = work[m / 200];
+    for (c = 0; c < 2; c++) {
+        if (!(cand[c] > 1e-9 * fmax(span, 1e-300)))
+            continue;
+        for (k = 1; k <= 4; k++) {
+            double q = cand[c] / k;
+            if (small_multiples_fraction(work, m, &q) >= 0.95)
+                return q;
+        }
     }
-    return (double)ok >= 0.98 * (double)m ? q : 0.0;
+    return 0.0;
 }
 
 /* Width minimising Cp: a log grid, then golden section on log(width)

@@ -1,0 +1,138 @@
+/* lugrefit — speed figures. */
+#include "lugrefit/bench.h"
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+#ifdef _OPENMP
+#include <omp.h>
+#endif
+
+#include "lugrefit/model.h"
+#include "lugrefit/replay.h"
+#include "lugrefit/synth.h"
+
+static double now_s(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+static int cmp_double(const void *a, const void *b)
+{
+    double x = *(const double *)a, y = *(const double *)b;
+    return (x > y) - (x < y);
+}
+
+void lf_bench_default_options(lf_bench_options *opt)
+{
+    opt->samples = 12000;
+    opt->repeats = 201;
+    opt->sets = 256;
+}
+
+int lf_bench_run(const lf_bench_options *opt_in, lf_bench_result *res, lf_error *err)
+{
+    static const double p13[LF_P_NBASE] = {1.5762e9, 2.0e5, 1.7513e5, 53240.0, 62275.0,
+                                           3.048e-3};
+    lf_bench_options opt;
+    lf_synth_options so;
+    lf_model *m = NULL;
+    lf_history *h = NULL;
+    double *F = NULL, *T = NULL, *P = NULL, *S = NULL, ssr = 0.0, sink = 0.0;
+    size_t k, j, n;
+    int rc = LF_OK;
+
+    if (!res)
+        return lf_error_set(err, LF_EINTERNAL, "lf_bench_run: NULL result");
+    if (opt_in)
+        opt = *opt_in;
+    else
+        lf_bench_default_options(&opt);
+    if (opt.samples < 10 || opt.repeats < 1 || opt.sets < 1)
+        return lf_error_set(err, LF_EUSAGE, "benchmark: samples >= 10, repeats >= 1, sets >= 1");
+    memset(res, 0, sizeof *res);
+    lf_synth_default_options(&so);
+    so.rate = 200.0;
+    so.duration = (double)(opt.samples - 1) / so.rate;
+    so.force_noise = 300.0;
+    if (!(m = lf_model_alloc("lugre", err)))
+        return err ? err->status : LF_EINTERNAL;
+    if (!(h = lf_synth_make(m, p13, &so, NULL, err))) {
+        rc = err ? err->status : LF_EINTERNAL;
+        goto done;
+    }
+    n = h->n;
+    F = malloc(n * sizeof *F);
+    T = malloc(opt.repeats * sizeof *T);
+    S = malloc(opt.repeats * sizeof *S);
+    P = malloc(opt.sets * LF_P_NBASE * sizeof *P);
+    if (!F || !T || !S || !P) {
+        rc = lf_error_set(err, LF_EINTERNAL, "out of memory");
+        goto done;
+    }
+    for (k = 0; k < opt.repeats; k++) {
+        double t0 = now_s();
+        if ((rc = lf_replay(m, p13, h, F, NULL, err)) != LF_OK)
+            goto done;
+        T[k] = (now_s() - t0) / (double)n * 1e9;
+        sink += F[n - 1];
+        t0 = now_s();
+        if ((rc = lf_replay_ssr(m, p13, h, &ssr, NULL, err)) != LF_OK)
+            goto done;
+        S[k] = (now_s() - t0) / (double)n * 1e9;
+        sink += ssr;
+    }
+    qsort(T, opt.repeats, sizeof *T, cmp_double);
+    qsort(S, opt.repeats, sizeof *S, cmp_double);
+    res->replay_ns_per_sample = T[opt.repeats / 2];
+    res->replay_ns_per_sample_q1 = T[opt.repeats / 4];
+    res->replay_ns_per_sample_q3 = T[(3 * opt.repeats) / 4];
+    res->ssr_ns_per_sample = S[opt.repeats / 2];
+
+    /* batched: the sets differ (a grid over Fs), as in a surface scan */
+    for (j = 0; j < opt.sets; j++) {
+        memcpy(P + j * LF_P_NBASE, p13, sizeof p13);
+        P[j * LF_P_NBASE + LF_P_FS] *= 0.9 + 0.2 * (double)j / (double)opt.sets;
+    }
+    {
+        size_t reps = opt.repeats / 10 + 3;
+        double *B = malloc(opt.sets * sizeof *B);
+        if (!B) {
+            rc = lf_error_set(err, LF_EINTERNAL, "out of memory");
+            goto done;
+        }
+        for (k = 0; k < reps; k++) {
+            double t0 = now_s();
+            if ((rc = lf_replay_ssr_batch(m, P, opt.sets, h, B, err)) != LF_OK) {
+                free(B);
+                goto done;
+            }
+            T[k] = (now_s() - t0) / ((double)n * (double)opt.sets) * 1e9;
+            sink += B[0];
+        }
+        free(B);
+        qsort(T, reps, sizeof *T, cmp_double);
+        res->batched_ns_per_sample_per_set = T[reps / 2];
+    }
+    if (!isfinite(sink))
+        rc = lf_error_set(err, LF_EINTERNAL, "benchmark produced a non-finite result");
+    res->samples = n;
+    res->repeats = opt.repeats;
+    res->sets = opt.sets;
+#ifdef _OPENMP
+    res->threads = omp_get_max_threads();
+#else
+    res->threads = 1;
+#endif
+done:
+    free(F);
+    free(T);
+    free(S);
+    free(P);
+    lf_history_free(h);
+    lf_model_free(m);
+    return rc;
+}

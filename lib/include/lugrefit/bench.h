@@ -1,0 +1,44 @@
+/* lugrefit — speed figures (the `bench` command).
+ *
+ * Every figure is the median over repeated runs on a synthetic history made
+ * by lf_synth_make (the "thesis" stroke program at 200 Hz, 12,000 samples,
+ * the thesis-like 13-kip parameters, 300 N force noise), so that runs on
+ * different days and machines measure the same work.  Timing uses the
+ * monotonic clock; nothing is printed.
+ */
+#ifndef LUGREFIT_BENCH_H
+#define LUGREFIT_BENCH_H
+
+#include <stddef.h>
+
+#include "lugrefit/status.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+typedef struct lf_bench_options {
+    size_t samples;  /* history length, default 12000 */
+    size_t repeats;  /* timed runs per figure, default 201 (odd: a true median) */
+    size_t sets;     /* parameter sets per batched call, default 256 */
+} lf_bench_options;
+
+void lf_bench_default_options(lf_bench_options *opt);
+
+typedef struct lf_bench_result {
+    size_t samples, repeats, sets;
+    int threads;                          /* OpenMP threads available */
+    double replay_ns_per_sample;          /* lf_replay (forces stored), median */
+    double replay_ns_per_sample_q1, replay_ns_per_sample_q3; /* quartiles */
+    double ssr_ns_per_sample;             /* lf_replay_ssr, median */
+    double batched_ns_per_sample_per_set; /* lf_replay_ssr_batch wall time / (n·sets) */
+} lf_bench_result;
+
+/* Runs the benchmarks.  opt may be NULL (defaults).  Returns LF_OK, or
+ * LF_EINTERNAL (allocation failure, non-finite result). */
+int lf_bench_run(const lf_bench_options *opt, lf_bench_result *res, lf_error *err);
+
+#ifdef __cplusplus
+}
+#endif
+#endif

@@ -1,0 +1,722 @@
+/* lugrefit — synthetic test histories (synth.h).
+ *
+ * The true stroke comes from a program (or a user's history), the true
+ * force from lf_replay on it, and the recording adds noise and
+ * quantisation to both channels.  All random draws come from explicitly
+ * seeded gsl_rng_mt19937 generators, one per stream.
+ */
+#include "lugrefit/synth.h"
+
+#include <gsl/gsl_fft_halfcomplex.h>
+#include <gsl/gsl_randist.h>
+#include <gsl/gsl_rng.h>
+#include <jansson.h>
+#include <math.h>
+#include <stdint.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "lugrefit/replay.h"
+
+#define SYNTH_MAX_SAMPLES ((size_t)100000000)
+#define SYNTH_TAPER_S 2.0
+#define LF_SYNTH_PI 3.14159265358979323846
+
+/* ------------------------------------------------------------------ */
+/* The program table                                                   */
+
+enum { PROG_THESIS, PROG_SINE, PROG_CHIRP, PROG_STEPS, PROG_RANDOM, PROG_COUNT };
+
+static const lf_synth_program_info programs[PROG_COUNT] = {
+    {"thesis",
+     "multi-amplitude non-harmonic history like the thesis's Taylor Devices test (Fig. 25): "
+     "four incommensurate sines (0.41 Hz dominant; 0.17, 0.67, 0.93 Hz) under a slowly varying envelope, "
+     "2 s tapers, peak |stroke| = amplitude",
+     "amplitude, duration"},
+    {"sine", "amplitude * sin(2 pi frequency t): a harmonic test", "amplitude, frequency"},
+    {"chirp", "sine whose frequency sweeps linearly from f0 (t = 0) to f1 (t = duration)",
+     "amplitude, f0, f1"},
+    {"steps",
+     "ramp-and-hold staircase 0, A/4, A/2, 3A/4, A, 3A/4 ... -A ... 0 (A = amplitude), repeated; each move "
+     "lasts 1/frequency s: half a constant-velocity ramp, half a hold (stick, then breakaway)",
+     "amplitude, frequency"},
+    {"random",
+     "band-limited Gaussian random stroke (flat spectrum f0..f1 Hz, seeded), 2 s tapers, "
+     "peak |stroke| = amplitude",
+     "amplitude, f0, f1, seed"},
+};
+
+size_t lf_synth_program_count(void) { return PROG_COUNT; }
+
+const lf_synth_program_info *lf_synth_program_get(size_t i)
+{
+    return i < PROG_COUNT ? &programs[i] : NULL;
+}
+
+static int program_index(const char *name)
+{
+    int i;
+    if (!name)
+        return -1;
+    for (i = 0; i < PROG_COUNT; i++)
+        if (strcmp(name, programs[i].name) == 0)
+            return i;
+    return -1;
+}
+
+const lf_synth_program_info *lf_synth_program_find(const char *name)
+{
+    int k = program_index(name);
+    return k >= 0 ? &programs[k] : NULL;
+}
+
+/* ------------------------------------------------------------------ */
+/* Options                                                             */
+
+void lf_synth_default_options(lf_synth_options *opt)
+{
+    if (!opt)
+        return;
+    opt->program = "thesis";
+    opt->duration = 50.0;
+    opt->rate = 200.0;
+    opt->amplitude = 0.2 * 0.0254;
+    opt->frequency = 0.5;
+    opt->f0 = 0.1;
+    opt->f1 = 1.0;
+    opt->force_noise = 0.0;
+    opt->stroke_noise = 0.0;
+    opt->stroke_quantum = 0.0;
+    opt->force_quantum = 0.0;
+    opt->seed = 1;
+}
+
+size_t lf_synth_sample_count(const lf_synth_options *opt)
+{
+    double nd;
+    if (!opt || !isfinite(opt->duration) || !isfinite(opt->rate) || !(opt->duration > 0.0) ||
+        !(opt->rate > 0.0))
+        return 0;
+    nd = floor(opt->duration * opt->rate + 0.5) + 1.0;
+    if (!(nd >= 2.0) || nd > (double)SYNTH_MAX_SAMPLES)
+        return 0;
+    return (size_t)nd;
+}
+
+static const char *prog_name(const lf_synth_options *opt)
+{
+    return opt->program ? opt->program : "thesis";
+}
+
+static int check_nonneg(double v, const char *what, const char *unit, lf_error *err)
+{
+    if (!isfinite(v) || v < 0.0)
+        return lf_error_set(err, LF_EUSAGE, "%s must be a finite value >= 0 %s (got %g)", what,
+                            unit, v);
+    return LF_OK;
+}
+
+static int check_freq(double f, double rate, const char *what, lf_error *err)
+{
+    if (!isfinite(f) || !(f > 0.0))
+        return lf_error_set(err, LF_EUSAGE, "%s must be a positive frequency in Hz (got %g)",
+                            what, f);
+    if (!(f < 0.5 * rate))
+        return lf_error_set(err, LF_EUSAGE,
+                            "%s = %g Hz is not below the Nyquist frequency %g Hz of the "
+                            "%g Hz sampling; raise --rate",
+                            what, f, 0.5 * rate, rate);
+    return LF_OK;
+}
+
+int lf_synth_options_check(const lf_synth_options *opt, int check_program, lf_error *err)
+{
+    int rc, k;
+    if (!opt)
+        return lf_error_set(err, LF_EINTERNAL, "lf_synth_options_check: NULL options");
+    if ((rc = check_nonneg(opt->force_noise, "the force noise", "N", err)) ||
+        (rc = check_nonneg(opt->stroke_noise, "the stroke noise", "m", err)) ||
+        (rc = check_nonneg(opt->stroke_quantum, "the stroke quantum", "m", err)) ||
+        (rc = check_nonneg(opt->force_quantum, "the force quantum", "N", err)))
+        return rc;
+    if (!check_program)
+        return LF_OK;
+    k = program_index(prog_name(opt));
+    if (k < 0) {
+        char list[256] = "";
+        size_t i, len = 0;
+        for (i = 0; i < PROG_COUNT && len < sizeof list; i++) {
+            int w = snprintf(list + len, sizeof list - len, "%s%s", i ? ", " : "",
+                             programs[i].name);
+            if (w > 0)
+                len += (size_t)w;
+        }
+        return lf_error_set(err, LF_EUSAGE, "unknown stroke program '%s' (known: %s)",
+                            prog_name(opt), list);
+    }
+    if (!isfinite(opt->duration) || !(opt->duration > 0.0))
+        return lf_error_set(err, LF_EUSAGE, "the duration must be a positive time in s (got %g)",
+                            opt->duration);
+    if (!isfinite(opt->rate) || !(opt->rate > 0.0))
+        return lf_error_set(err, LF_EUSAGE, "the rate must be a positive frequency in Hz (got %g)",
+                            opt->rate);
+    if (lf_synth_sample_count(opt) == 0)
+        return lf_error_set(err, LF_EUSAGE,
+                            "%g s at %g Hz gives %.3g samples; between 2 and %zu are possible",
+                            opt->duration, opt->rate, opt->duration * opt->rate + 1.0,
+                            SYNTH_MAX_SAMPLES);
+    if (!isfinite(opt->amplitude) || !(opt->amplitude > 0.0))
+        return lf_error_set(err, LF_EUSAGE, "the amplitude must be a positive length in m (got %g)",
+                            opt->amplitude);
+    switch (k) {
+    case PROG_SINE:
+    case PROG_STEPS:
+        return check_freq(opt->frequency, opt->rate, "the frequency", err);
+    case PROG_CHIRP:
+        if ((rc = check_freq(opt->f0, opt->rate, "f0", err)) != LF_OK)
+            return rc;
+        return check_freq(opt->f1, opt->rate, "f1", err);
+    case PROG_RANDOM:
+        if ((rc = check_freq(opt->f0, opt->rate, "f0", err)) != LF_OK ||
+            (rc = check_freq(opt->f1, opt->rate, "f1", err)) != LF_OK)
+            return rc;
+        if (!(opt->f0 < opt->f1))
+            return lf_error_set(err, LF_EUSAGE,
+                                "the random program's band needs f0 < f1 (got %g..%g Hz)", opt->f0,
+                                opt->f1);
+        return LF_OK;
+    default:
+        return LF_OK;
+    }
+}
+
+/* ------------------------------------------------------------------ */
+/* Random streams                                                      */
+
+enum { STREAM_PROGRAM = 1, STREAM_FORCE = 2, STREAM_STROKE = 3 };
+
+/* A 32-bit seed for stream `stream` of the user's seed (splitmix64 mix),
+ * never 0 (mt19937 would replace 0 by its default seed). */
+static unsigned long stream_seed(unsigned long seed, unsigned stream)
+{
+    uint64_t z = (uint64_t)seed + 0x9E3779B97F4A7C15ULL * (uint64_t)stream;
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
+    z ^= z >> 31;
+    z &= 0xFFFFFFFFULL;
+    return z ? (unsigned long)z : 1UL;
+}
+
+static gsl_rng *stream_alloc(unsigned long seed, unsigned stream)
+{
+    gsl_rng *r = gsl_rng_alloc(gsl_rng_mt19937);
+    if (r)
+        gsl_rng_set(r, stream_seed(seed, stream));
+    return r;
+}
+
+/* ------------------------------------------------------------------ */
+/* Stroke programs                                                     */
+
+/* Cosine taper: 0 at both ends, 1 in the middle, ramps of length tt. */
+static double taper(double t, double T, double tt)
+{
+    double u;
+    if (tt <= 0.0)
+        return 1.0;
+    if (t < tt)
+        u = t / tt;
+    else if (t > T - tt)
+        u = (T - t) / tt;
+    else
+        return 1.0;
+    if (u < 0.0)
+        u = 0.0;
+    u = sin(0.5 * LF_SYNTH_PI * u);
+    return u * u;
+}
+
+static double taper_length(double T)
+{
+    return T / 4.0 < SYNTH_TAPER_S ? T / 4.0 : SYNTH_TAPER_S;
+}
+
+/* Scales x[0..n-1] so that max |x| = A (leaves an all-zero x alone). */
+static void scale_peak(double *x, size_t n, double A)
+{
+    double peak = 0.0, s;
+    size_t i;
+    for (i = 0; i < n; i++)
+        if (fabs(x[i]) > peak)
+            peak = fabs(x[i]);
+    if (!(peak > 0.0))
+        return;
+    s = A / peak;
+    for (i = 0; i < n; i++)
+        x[i] *= s;
+}
+
+static void program_thesis(const lf_synth_options *o, const double *t, double *x, size_t n)
+{
+    /* A dominant 0.41 Hz component and three incommensurate others (no
+     * ratio is rational with small denominators), smaller at the higher
+     * frequencies so the velocities stay those of a ±0.2 in, ~0.5 Hz test
+     * (peak ~0.65 in/s at the default amplitude).  Over 50 s this gives
+     * ~44 reversals at amplitudes from ~0.001 to 0.2 in. */
+    static const double fk[4] = {0.41, 0.17, 0.67, 0.93};
+    static const double ak[4] = {1.00, 0.50, 0.30, 0.15};
+    static const double phk[4] = {0.40, 2.10, 4.30, 1.30};
+    const double T = t[n - 1], tt = taper_length(T);
+    size_t i;
+    int k;
+    for (i = 0; i < n; i++) {
+        double s = 0.0, env;
+        for (k = 0; k < 4; k++)
+            s += ak[k] * sin(2.0 * LF_SYNTH_PI * fk[k] * t[i] + phk[k]);
+        /* slowly varying amplitude: two long periods, always > 0.2 */
+        env = 0.65 + 0.25 * sin(2.0 * LF_SYNTH_PI * t[i] / 23.0 + 0.9) +
+              0.10 * sin(2.0 * LF_SYNTH_PI * t[i] / 9.7 + 2.3);
+        x[i] = env * taper(t[i], T, tt) * s;
+    }
+    scale_peak(x, n, o->amplitude);
+}
+
+static void program_sine(const lf_synth_options *o, const double *t, double *x, size_t n)
+{
+    size_t i;
+    for (i = 0; i < n; i++)
+        x[i] = o->amplitude * sin(2.0 * LF_SYNTH_PI * o->frequency * t[i]);
+}
+
+static void program_chirp(const lf_synth_options *o, const double *t, double *x, size_t n)
+{
+    const double T = t[n - 1] > 0.0 ? t[n - 1] : 1.0, k = (o->f1 - o->f0) / T;
+    size_t i;
+    for (i = 0; i < n; i++)
+        x[i] = o->amplitude * sin(2.0 * LF_SYNTH_PI * (o->f0 * t[i] + 0.5 * k * t[i] * t[i]));
+}
+
+/* Level index of move j of the staircase: 0 1 2 3 4 3 2 1 0 -1 -2 -3 -4 -3 -2 -1, … */
+static int steps_level(long j)
+{
+    long m = j % 16;
+    if (m <= 4)
+        return (int)m;
+    if (m <= 12)
+        return (int)(8 - m);
+    return (int)(m - 16);
+}
+
+static void program_steps(const lf_synth_options *o, const double *t, double *x, size_t n)
+{
+    const double f = o->frequency, q = o->amplitude / 4.0;
+    size_t i;
+    for (i = 0; i < n; i++) {
+        double s = t[i] * f, u;
+        long j = (long)floor(s);
+        double from = q * steps_level(j), to = q * steps_level(j + 1);
+        u = s - (double)j;
+        x[i] = u < 0.5 ? from + (to - from) * (2.0 * u) : to;
+    }
+}
+
+/* Band-limited Gaussian noise by inverse FFT of a random half-complex
+ * spectrum (bins in f0..f1) of length N = 2^k >= n; the first n samples
+ * are used, so the record does not repeat. */
+static int program_random(const lf_synth_options *o, const double *t, double *x, size_t n,
+                          lf_error *err)
+{
+    size_t N = 1, k, klo, khi, i;
+    double *buf = NULL, df, T = t[n - 1], tt = taper_length(T);
+    gsl_rng *r = NULL;
+    int rc = LF_OK;
+    while (N < n)
+        N <<= 1;
+    if (N < 4)
+        N = 4;
+    df = o->rate / (double)N;
+    klo = (size_t)ceil(o->f0 / df);
+    khi = (size_t)floor(o->f1 / df);
+    if (klo < 1)
+        klo = 1;
+    if (khi > N / 2 - 1)
+        khi = N / 2 - 1;
+    if (khi < klo) {
+        return lf_error_set(err, LF_EUSAGE,
+                            "the band %g..%g Hz holds no frequency of a %g s record "
+                            "(resolution %.3g Hz); widen it or lengthen the record",
+                            o->f0, o->f1, T, df);
+    }
+    buf = calloc(N, sizeof *buf);
+    r = stream_alloc(o->seed, STREAM_PROGRAM);
+    if (!buf || !r) {
+        rc = lf_error_set(err, LF_EINTERNAL, "out of memory making a random stroke");
+        goto done;
+    }
+    for (k = klo; k <= khi; k++) {
+        buf[k] = gsl_ran_gaussian(r, 1.0);     /* real part */
+        buf[N - k] = gsl_ran_gaussian(r, 1.0); /* imaginary part */
+    }
+    gsl_fft_halfcomplex_radix2_inverse(buf, 1, N);
+    for (i = 0; i < n; i++)
+        x[i] = buf[i] * taper(t[i], T, tt);
+    scale_peak(x, n, o->amplitude);
+done:
+    gsl_rng_free(r);
+    free(buf);
+    return rc;
+}
+
+int lf_synth_stroke(const lf_synth_options *opt, double *t, double *x, size_t n, lf_error *err)
+{
+    int rc;
+    size_t i, want;
+    if (!opt || !t || !x)
+        return lf_error_set(err, LF_EINTERNAL, "lf_synth_stroke: NULL argument");
+    if ((rc = lf_synth_options_check(opt, 1, err)) != LF_OK)
+        return rc;
+    want = lf_synth_sample_count(opt);
+    if (n != want)
+        return lf_error_set(err, LF_EINTERNAL,
+                            "lf_synth_stroke: %zu samples given, the options make %zu", n, want);
+    for (i = 0; i < n; i++)
+        t[i] = (double)i / opt->rate;
+    switch (program_index(prog_name(opt))) {
+    case PROG_THESIS:
+        program_thesis(opt, t, x, n);
+        break;
+    case PROG_SINE:
+        program_sine(opt, t, x, n);
+        break;
+    case PROG_CHIRP:
+        program_chirp(opt, t, x, n);
+        break;
+    case PROG_STEPS:
+        program_steps(opt, t, x, n);
+        break;
+    case PROG_RANDOM:
+        return program_random(opt, t, x, n, err);
+    default:
+        return lf_error_set(err, LF_EINTERNAL, "unhandled stroke program");
+    }
+    return LF_OK;
+}
+
+/* ------------------------------------------------------------------ */
+/* Making the test                                                     */
+
+static char *dupstr(const char *s)
+{
+    size_t len;
+    char *d;
+    if (!s)
+        return NULL;
+    len = strlen(s) + 1;
+    d = malloc(len);
+    if (d)
+        memcpy(d, s, len);
+    return d;
+}
+
+static double quantise(double v, double q)
+{
+    return q > 0.0 ? q * round(v / q) : v;
+}
+
+/* Given truth (t, x = x_raw, v, f filled), builds the recorded history. */
+static lf_history *record(const lf_history *truth, const lf_synth_options *opt, lf_error *err)
+{
+    lf_history *h = NULL;
+    gsl_rng *rf = NULL, *rx = NULL;
+    size_t i, n = truth->n;
+
+    h = lf_history_alloc(n, 1, err);
+    if (!h)
+        return NULL;
+    rf = stream_alloc(opt->seed, STREAM_FORCE);
+    rx = stream_alloc(opt->seed, STREAM_STROKE);
+    if (!rf || !rx) {
+        lf_error_set(err, LF_EINTERNAL, "out of memory allocating random generators");
+        goto fail;
+    }
+    for (i = 0; i < n; i++) {
+        double f = truth->f[i], x = truth->x[i];
+        if (opt->force_noise > 0.0)
+            f += gsl_ran_gaussian(rf, opt->force_noise);
+        if (opt->stroke_noise > 0.0)
+            x += gsl_ran_gaussian(rx, opt->stroke_noise);
+        h->t[i] = truth->t[i];
+        h->f[i] = quantise(f, opt->force_quantum);
+        h->x[i] = h->x_raw[i] = quantise(x, opt->stroke_quantum);
+    }
+    if (lf_history_difference(h, err) != LF_OK)
+        goto fail;
+    gsl_rng_free(rf);
+    gsl_rng_free(rx);
+    return h;
+fail:
+    gsl_rng_free(rf);
+    gsl_rng_free(rx);
+    lf_history_free(h);
+    return NULL;
+}
+
+static int set_source(lf_history *h, const char *text, lf_error *err)
+{
+    free(h->source);
+    h->source = NULL;
+    if (!text)
+        return LF_OK;
+    h->source = dupstr(text);
+    if (!h->source)
+        return lf_error_set(err, LF_EINTERNAL, "out of memory");
+    return LF_OK;
+}
+
+/* Fills truth->f by replay, then records; shared by both entry points. */
+static lf_history *finish(const lf_model *m, const double *p, lf_history *tr,
+                          const lf_synth_options *opt, const char *source, lf_history **truth,
+                          lf_error *err)
+{
+    lf_history *h = NULL;
+    if (lf_history_difference(tr, err) != LF_OK)
+        goto fail;
+    if (lf_replay(m, p, tr, tr->f, NULL, err) != LF_OK)
+        goto fail;
+    h = record(tr, opt, err);
+    if (!h)
+        goto fail;
+    if (set_source(h, source, err) != LF_OK || set_source(tr, source, err) != LF_OK)
+        goto fail;
+    snprintf(h->columns, sizeof h->columns,
+             "synthetic: recorded stroke (noise %g m, step %g m), recorded force (noise %g N, "
+             "step %g N)",
+             opt->stroke_noise, opt->stroke_quantum, opt->force_noise, opt->force_quantum);
+    snprintf(tr->columns, sizeof tr->columns, "synthetic: true stroke, noise-free model force");
+    if (truth)
+        *truth = tr;
+    else
+        lf_history_free(tr);
+    return h;
+fail:
+    lf_history_free(h);
+    lf_history_free(tr);
+    return NULL;
+}
+
+static int check_model(const lf_model *m, const double *p, lf_error *err)
+{
+    if (!m || !p)
+        return lf_error_set(err, LF_EINTERNAL, "synth: NULL model or parameters");
+    if (m->n_effects != 0)
+        return lf_error_set(err, LF_EUSAGE,
+                            "synth: model '%s': only the plain 'lugre' model can be synthesised "
+                            "so far",
+                            m->name);
+    return lf_model_check(m, p, err);
+}
+
+lf_history *lf_synth_make(const lf_model *m, const double *p, const lf_synth_options *opt,
+                          lf_history **truth, lf_error *err)
+{
+    lf_synth_options def;
+    lf_history *tr = NULL;
+    size_t n;
+    char source[128];
+
+    if (truth)
+        *truth = NULL;
+    if (!opt) {
+        lf_synth_default_options(&def);
+        opt = &def;
+    }
+    if (check_model(m, p, err) != LF_OK || lf_synth_options_check(opt, 1, err) != LF_OK)
+        return NULL;
+    n = lf_synth_sample_count(opt);
+    tr = lf_history_alloc(n, 1, err);
+    if (!tr)
+        return NULL;
+    if (lf_synth_stroke(opt, tr->t, tr->x, n, err) != LF_OK) {
+        lf_history_free(tr);
+        return NULL;
+    }
+    memcpy(tr->x_raw, tr->x, n * sizeof *tr->x);
+    snprintf(source, sizeof source, "synthetic (program %s, seed %lu)", prog_name(opt),
+             opt->seed);
+    return finish(m, p, tr, opt, source, truth, err);
+}
+
+lf_history *lf_synth_from_stroke(const lf_model *m, const double *p, const lf_history *stroke,
+                                 const lf_synth_options *opt, lf_history **truth, lf_error *err)
+{
+    lf_synth_options def;
+    lf_history *tr = NULL;
+    size_t n;
+
+    if (truth)
+        *truth = NULL;
+    if (!opt) {
+        lf_synth_default_options(&def);
+        opt = &def;
+    }
+    if (!stroke || !stroke->t || !stroke->x) {
+        lf_error_set(err, LF_EINTERNAL, "lf_synth_from_stroke: NULL stroke");
+        return NULL;
+    }
+    if (stroke->n < 2) {
+        lf_error_set(err, LF_EDATA, "%s: a stroke history needs at least 2 samples",
+                     stroke->source ? stroke->source : "stroke");
+        return NULL;
+    }
+    if (check_model(m, p, err) != LF_OK || lf_synth_options_check(opt, 0, err) != LF_OK)
+        return NULL;
+    n = stroke->n;
+    tr = lf_history_alloc(n, 1, err);
+    if (!tr)
+        return NULL;
+    memcpy(tr->t, stroke->t, n * sizeof *tr->t);
+    memcpy(tr->x, stroke->x, n * sizeof *tr->x);
+    memcpy(tr->x_raw, stroke->x, n * sizeof *tr->x);
+    return finish(m, p, tr, opt, stroke->source, truth, err);
+}
+
+int lf_synth_info_compute(const lf_history *rec, const lf_history *truth, lf_synth_info *info,
+                          lf_error *err)
+{
+    size_t i, n;
+    double sf = 0.0, sx = 0.0;
+    if (!rec || !truth || !info || !rec->f || !truth->f || rec->n != truth->n || rec->n < 1)
+        return lf_error_set(err, LF_EINTERNAL, "lf_synth_info_compute: unusable arguments");
+    n = rec->n;
+    memset(info, 0, sizeof *info);
+    info->n = n;
+    info->duration = truth->t[n - 1] - truth->t[0];
+    info->force_min = INFINITY;
+    info->force_max = -INFINITY;
+    for (i = 0; i < n; i++) {
+        double df = rec->f[i] - truth->f[i], dx = rec->x_raw[i] - truth->x[i];
+        sf += df * df;
+        sx += dx * dx;
+        if (fabs(truth->x[i]) > info->stroke_peak)
+            info->stroke_peak = fabs(truth->x[i]);
+        if (fabs(truth->v[i]) > info->velocity_peak)
+            info->velocity_peak = fabs(truth->v[i]);
+        if (truth->f[i] < info->force_min)
+            info->force_min = truth->f[i];
+        if (truth->f[i] > info->force_max)
+            info->force_max = truth->f[i];
+    }
+    info->force_noise_rms = sqrt(sf / (double)n);
+    info->stroke_noise_rms = sqrt(sx / (double)n);
+    return LF_OK;
+}
+
+/* ------------------------------------------------------------------ */
+/* The truth file                                                      */
+
+static int put_quantity(json_t *o, const char *key, double v, const char *unit)
+{
+    json_t *q = json_pack("{s:f,s:s}", "value", v, "unit", unit);
+    return q ? json_object_set_new(o, key, q) : -1;
+}
+
+char *lf_synth_truth_dump(const lf_paramset *truth, const lf_synth_options *opt,
+                          const lf_history *stroke_input, const lf_synth_info *info,
+                          const char *command, lf_error *err)
+{
+    char *text = NULL, *out = NULL;
+    json_t *root = NULL, *syn = NULL;
+    json_error_t je;
+    int bad = 0, k;
+    size_t len;
+
+    if (!truth || !opt) {
+        lf_error_set(err, LF_EINTERNAL, "lf_synth_truth_dump: NULL argument");
+        return NULL;
+    }
+    text = lf_paramset_dump(truth, err);
+    if (!text)
+        return NULL;
+    root = json_loads(text, 0, &je);
+    if (!root) {
+        lf_error_set(err, LF_EINTERNAL, "re-reading the dumped parameter set failed: %s", je.text);
+        goto done;
+    }
+    syn = json_object();
+    if (!syn)
+        goto oom;
+    k = program_index(prog_name(opt));
+    if (stroke_input) {
+        json_t *js = json_pack("{s:s,s:s}", "path",
+                               stroke_input->source ? stroke_input->source : "",
+                               "sha256", stroke_input->sha256);
+        bad |= !js || json_object_set_new(syn, "stroke", js);
+    } else {
+        bad |= json_object_set_new(syn, "program", json_string(prog_name(opt)));
+    }
+    bad |= json_object_set_new(syn, "samples", json_integer(info ? (json_int_t)info->n
+                                                          : (json_int_t)lf_synth_sample_count(opt)));
+    if (!stroke_input) {
+        bad |= put_quantity(syn, "duration", opt->duration, "s");
+        bad |= put_quantity(syn, "rate", opt->rate, "Hz");
+        bad |= put_quantity(syn, "amplitude", opt->amplitude, "m");
+        if (k == PROG_SINE || k == PROG_STEPS)
+            bad |= put_quantity(syn, "frequency", opt->frequency, "Hz");
+        if (k == PROG_CHIRP || k == PROG_RANDOM) {
+            bad |= put_quantity(syn, "f0", opt->f0, "Hz");
+            bad |= put_quantity(syn, "f1", opt->f1, "Hz");
+        }
+    }
+    bad |= put_quantity(syn, "force_noise", opt->force_noise, "N");
+    bad |= put_quantity(syn, "stroke_noise", opt->stroke_noise, "m");
+    bad |= put_quantity(syn, "stroke_quantum", opt->stroke_quantum, "m");
+    bad |= put_quantity(syn, "force_quantum", opt->force_quantum, "N");
+    bad |= json_object_set_new(syn, "seed", json_integer((json_int_t)opt->seed));
+    bad |= json_object_set_new(syn, "rng", json_string("gsl_rng_mt19937"));
+    if (info) {
+        json_t *jr = json_object();
+        bad |= !jr;
+        if (jr) {
+            bad |= put_quantity(jr, "force_noise_rms", info->force_noise_rms, "N");
+            bad |= put_quantity(jr, "stroke_noise_rms", info->stroke_noise_rms, "m");
+            bad |= put_quantity(jr, "force_min", info->force_min, "N");
+            bad |= put_quantity(jr, "force_max", info->force_max, "N");
+            bad |= put_quantity(jr, "stroke_peak", info->stroke_peak, "m");
+            bad |= put_quantity(jr, "velocity_peak", info->velocity_peak, "m/s");
+            bad |= json_object_set_new(syn, "realised", jr);
+        }
+    }
+    if (command)
+        bad |= json_object_set_new(syn, "command", json_string(command));
+    if (bad)
+        goto oom;
+    if (json_object_set(root, "synth", syn))
+        goto oom;
+    out = json_dumps(root, JSON_INDENT(2) | JSON_REAL_PRECISION(17));
+    if (!out) {
+        lf_error_set(err, LF_EINTERNAL, "cannot serialise the truth file (non-finite value?)");
+        goto done;
+    }
+    len = strlen(out);
+    {
+        char *o2 = malloc(len + 2);
+        if (!o2) {
+            free(out);
+            out = NULL;
+            goto oom;
+        }
+        memcpy(o2, out, len);
+        o2[len] = '\n';
+        o2[len + 1] = '\0';
+        free(out);
+        out = o2;
+    }
+    goto done;
+oom:
+    lf_error_set(err, LF_EINTERNAL, "out of memory writing the truth file");
+done:
+    json_decref(syn);
+    json_decref(root);
+    free(text);
+    return out;
+}

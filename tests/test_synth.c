@@ -1,0 +1,753 @@
+/* Synthetic test histories: the programs' shapes, sample counts and peaks;
+ * reproducible seeds; the injected noise and quantisation are what was
+ * asked; replaying the true stroke at the true parameters gives back the
+ * recorded force up to exactly the injected noise; the "thesis" program is
+ * non-harmonic; the shipped data set is what its documented command makes. */
+#include "testutil.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "lugrefit/csv.h"
+#include "lugrefit/history.h"
+#include "lugrefit/model.h"
+#include "lugrefit/params.h"
+#include "lugrefit/replay.h"
+#include "lugrefit/synth.h"
+#include "lugrefit/units.h"
+
+/* The true parameters of the shipped 13-kip data sets (datasets/README.md). */
+static const double P13[LF_P_NBASE] = {1.5762e9, 2.0e5, 1.7513e5, 53240.0, 62275.0, 3.048e-3};
+
+static const double A02 = 0.2 * LF_INCH_M; /* 0.2 in */
+
+static lf_model *lugre(void)
+{
+    lf_error err;
+    lf_model *m = lf_model_alloc("lugre", &err);
+    assert_non_null(m);
+    return m;
+}
+
+static lf_history *make(const lf_model *m, const lf_synth_options *o, lf_history **truth)
+{
+    lf_error err;
+    lf_history *h = lf_synth_make(m, P13, o, truth, &err);
+    if (!h)
+        fail_msg("lf_synth_make: %s", err.msg);
+    return h;
+}
+
+static double peak_abs(const double *x, size_t n)
+{
+    double p = 0.0;
+    size_t i;
+    for (i = 0; i < n; i++)
+        if (fabs(x[i]) > p)
+            p = fabs(x[i]);
+    return p;
+}
+
+/* mean and (population) standard deviation of a - b */
+static void diff_stats(const double *a, const double *b, size_t n, double *mean, double *sd)
+{
+    double s = 0.0, ss = 0.0;
+    size_t i;
+    for (i = 0; i < n; i++)
+        s += a[i] - b[i];
+    *mean = s / (double)n;
+    for (i = 0; i < n; i++) {
+        double d = a[i] - b[i] - *mean;
+        ss += d * d;
+    }
+    *sd = sqrt(ss / (double)n);
+}
+
+static void test_defaults(void **state)
+{
+    lf_synth_options o;
+    (void)state;
+    lf_synth_default_options(&o);
+    assert_string_equal(o.program, "thesis");
+    assert_true(o.duration == 50.0 && o.rate == 200.0);
+    assert_true(tu_close_rel(o.amplitude, 0.00508, 1e-15));
+    assert_true(o.force_noise == 0.0 && o.stroke_noise == 0.0);
+    assert_true(o.stroke_quantum == 0.0 && o.force_quantum == 0.0);
+    assert_int_equal(lf_synth_sample_count(&o), 10001);
+    assert_int_equal(lf_synth_program_count(), 5);
+    assert_non_null(lf_synth_program_find("thesis"));
+    assert_non_null(lf_synth_program_find("random"));
+    assert_null(lf_synth_program_find("Thesis"));
+    assert_null(lf_synth_program_find(NULL));
+    assert_null(lf_synth_program_get(5));
+}
+
+/* Every program: n = duration·rate + 1, t = i/rate, the peak, rest at t = 0. */
+static void test_programs_shape(void **state)
+{
+    static const struct {
+        const char *name;
+        double duration, rate, peak_tol;
+    } cases[] = {
+        {"thesis", 50.0, 200.0, 1e-12}, {"sine", 20.0, 200.0, 1e-9},
+        {"chirp", 50.0, 200.0, 2e-3},   {"steps", 30.0, 100.0, 1e-12},
+        {"random", 40.0, 250.0, 1e-12}, {"thesis", 12.5, 1000.0, 1e-12},
+    };
+    lf_model *m = lugre();
+    size_t c, i;
+    (void)state;
+    for (c = 0; c < sizeof cases / sizeof *cases; c++) {
+        lf_synth_options o;
+        lf_history *h, *tr = NULL;
+        size_t n;
+        lf_synth_default_options(&o);
+        o.program = cases[c].name;
+        o.duration = cases[c].duration;
+        o.rate = cases[c].rate;
+        n = (size_t)(cases[c].duration * cases[c].rate + 0.5) + 1;
+        assert_int_equal(lf_synth_sample_count(&o), n);
+        h = make(m, &o, &tr);
+        assert_non_null(tr);
+        assert_int_equal(h->n, n);
+        assert_int_equal(tr->n, n);
+        assert_non_null(h->f);
+        for (i = 0; i < n; i++)
+            assert_true(fabs(h->t[i] - (double)i / cases[c].rate) < 1e-12);
+        assert_true(fabs(h->t[n - 1] - cases[c].duration) < 1e-9);
+        if (!tu_close_rel(peak_abs(tr->x, n), A02, cases[c].peak_tol))
+            fail_msg("%s: peak %.9g m, want %.9g m", cases[c].name, peak_abs(tr->x, n), A02);
+        assert_true(fabs(tr->x[0]) < 1e-15);
+        assert_true(h->v[0] == 0.0 && tr->v[0] == 0.0);
+        /* no noise asked: the recording is the truth */
+        for (i = 0; i < n; i++) {
+            assert_true(h->x[i] == tr->x[i] && h->x_raw[i] == tr->x[i]);
+            assert_true(h->f[i] == tr->f[i]);
+        }
+        lf_history_free(h);
+        lf_history_free(tr);
+    }
+    lf_model_free(m);
+}
+
+/* Shapes checked against their closed forms. */
+static void test_sine_chirp_steps_values(void **state)
+{
+    lf_synth_options o;
+    size_t n, i;
+    double *t, *x;
+    lf_error err;
+    (void)state;
+
+    lf_synth_default_options(&o);
+    o.program = "sine";
+    o.frequency = 0.7;
+    o.duration = 10.0;
+    n = lf_synth_sample_count(&o);
+    t = malloc(n * sizeof *t);
+    x = malloc(n * sizeof *x);
+    assert_non_null(t);
+    assert_non_null(x);
+    assert_int_equal(lf_synth_stroke(&o, t, x, n, &err), LF_OK);
+    for (i = 0; i < n; i++)
+        assert_true(fabs(x[i] - A02 * sin(2 * 3.14159265358979323846 * 0.7 * t[i])) < 1e-15);
+    /* a wrong n is refused */
+    assert_int_equal(lf_synth_stroke(&o, t, x, n - 1, &err), LF_EINTERNAL);
+
+    /* chirp: the instantaneous frequency (from zero crossings) rises f0 → f1 */
+    o.program = "chirp";
+    o.f0 = 0.2;
+    o.f1 = 2.0;
+    assert_int_equal(lf_synth_stroke(&o, t, x, n, &err), LF_OK);
+    {
+        double first = -1, last = -1, prev = -1;
+        double gap_first = 0, gap_last = 0;
+        for (i = 1; i < n; i++)
+            if ((x[i - 1] < 0) != (x[i] < 0)) {
+                if (prev >= 0) {
+                    if (first < 0) {
+                        first = t[i];
+                        gap_first = t[i] - prev;
+                    }
+                    last = t[i];
+                    gap_last = t[i] - prev;
+                }
+                prev = t[i];
+            }
+        assert_true(first > 0 && last > first);
+        /* half-period near the start ~1/(2·0.55 Hz), at the end 1/(2·2 Hz) */
+        assert_true(gap_first > 0.7 && gap_first < 1.2);
+        assert_true(gap_last > 0.2 && gap_last < 0.3);
+    }
+
+    /* steps: only the levels k·A/4 are held, ramps at A·f/2, holds exist */
+    o.program = "steps";
+    o.frequency = 0.5;
+    o.duration = 40.0;
+    free(t);
+    free(x);
+    n = lf_synth_sample_count(&o);
+    t = malloc(n * sizeof *t);
+    x = malloc(n * sizeof *x);
+    assert_non_null(t);
+    assert_non_null(x);
+    assert_int_equal(lf_synth_stroke(&o, t, x, n, &err), LF_OK);
+    {
+        size_t holds = 0, ramps = 0;
+        int seen[9] = {0}, k;
+        for (i = 1; i < n; i++) {
+            double v = (x[i] - x[i - 1]) * o.rate;
+            if (fabs(v) < 1e-15) {
+                double lev = x[i] / (A02 / 4.0);
+                assert_true(fabs(lev - round(lev)) < 1e-9);
+                seen[(int)round(lev) + 4] = 1;
+                holds++;
+            } else {
+                /* interior ramp samples move at A·f/2 */
+                if (fabs(fabs(v) - A02 * 0.5 / 2.0) < 1e-9)
+                    ramps++;
+            }
+        }
+        for (k = 0; k < 9; k++)
+            assert_true(seen[k]); /* every level −A..A was held */
+        assert_true(holds > n / 3 && ramps > n / 3);
+    }
+    free(t);
+    free(x);
+}
+
+/* Same seed → identical; different seed → different; streams independent. */
+static void test_seeds(void **state)
+{
+    lf_model *m = lugre();
+    lf_synth_options o;
+    lf_history *a, *b, *c, *d, *ta = NULL, *tc = NULL;
+    size_t i, ndiff = 0;
+    (void)state;
+    lf_synth_default_options(&o);
+    o.force_noise = 300.0;
+    o.stroke_noise = 1e-6;
+    o.seed = 42;
+    a = make(m, &o, &ta);
+    b = make(m, &o, NULL);
+    for (i = 0; i < a->n; i++) {
+        assert_true(a->f[i] == b->f[i]);
+        assert_true(a->x[i] == b->x[i]);
+    }
+    o.seed = 43;
+    c = make(m, &o, &tc);
+    for (i = 0; i < a->n; i++) {
+        ndiff += a->f[i] != c->f[i];
+        assert_true(ta->x[i] == tc->x[i]); /* the thesis program does not use the seed */
+    }
+    assert_true(ndiff > a->n - 10);
+    /* switching the stroke noise off leaves the force noise realisation alone */
+    o.seed = 42;
+    o.stroke_noise = 0.0;
+    d = make(m, &o, NULL);
+    for (i = 0; i < a->n; i++)
+        assert_true(d->f[i] == a->f[i]);
+    lf_history_free(a);
+    lf_history_free(b);
+    lf_history_free(c);
+    lf_history_free(d);
+    lf_history_free(ta);
+    lf_history_free(tc);
+
+    /* the random program's shape depends on the seed, reproducibly */
+    {
+        lf_history *r1, *r2, *r3, *t1 = NULL, *t2 = NULL, *t3 = NULL;
+        lf_synth_default_options(&o);
+        o.program = "random";
+        o.seed = 5;
+        r1 = make(m, &o, &t1);
+        r2 = make(m, &o, &t2);
+        o.seed = 6;
+        r3 = make(m, &o, &t3);
+        ndiff = 0;
+        for (i = 0; i < r1->n; i++) {
+            assert_true(t1->x[i] == t2->x[i]);
+            ndiff += t1->x[i] != t3->x[i];
+        }
+        assert_true(ndiff > r1->n / 2);
+        lf_history_free(r1);
+        lf_history_free(r2);
+        lf_history_free(r3);
+        lf_history_free(t1);
+        lf_history_free(t2);
+        lf_history_free(t3);
+    }
+    lf_model_free(m);
+}
+
+/* The injected force noise has the requested std (±3 % on 10,001 samples),
+ * zero mean, and no correlation between neighbours. */
+static void test_force_noise_level(void **state)
+{
+    static const double levels[] = {300.0, 50.0, 2000.0};
+    lf_model *m = lugre();
+    size_t k;
+    (void)state;
+    for (k = 0; k < 3; k++) {
+        lf_synth_options o;
+        lf_history *h, *tr = NULL;
+        double mean, sd, r1 = 0.0;
+        size_t i;
+        lf_synth_default_options(&o);
+        o.force_noise = levels[k];
+        o.seed = 1000 + (unsigned long)k;
+        h = make(m, &o, &tr);
+        assert_int_equal(h->n, 10001);
+        diff_stats(h->f, tr->f, h->n, &mean, &sd);
+        if (!tu_close_rel(sd, levels[k], 0.03))
+            fail_msg("noise %g N: measured std %g N", levels[k], sd);
+        assert_true(fabs(mean) < 4.0 * levels[k] / sqrt((double)h->n));
+        for (i = 1; i < h->n; i++)
+            r1 += (h->f[i] - tr->f[i]) * (h->f[i - 1] - tr->f[i - 1]);
+        r1 /= (double)(h->n - 1) * sd * sd;
+        assert_true(fabs(r1) < 0.05);
+        /* the stroke is untouched without stroke noise/quantum */
+        for (i = 0; i < h->n; i++)
+            assert_true(h->x[i] == tr->x[i]);
+        lf_history_free(h);
+        lf_history_free(tr);
+    }
+    lf_model_free(m);
+}
+
+/* The quanta really quantise, and the stroke noise has its std. */
+static void test_quantum(void **state)
+{
+    lf_model *m = lugre();
+    lf_synth_options o;
+    lf_history *h, *tr = NULL;
+    const double q = 1e-4 * LF_INCH_M, fq = 10.0;
+    double mean, sd;
+    size_t i, zero_v = 0, distinct = 0;
+    (void)state;
+    lf_synth_default_options(&o);
+    o.stroke_quantum = q;
+    o.force_quantum = fq;
+    h = make(m, &o, &tr);
+    for (i = 0; i < h->n; i++) {
+        double k = h->x[i] / q, kf = h->f[i] / fq;
+        assert_true(fabs(k - round(k)) < 1e-6);
+        assert_true(fabs(kf - round(kf)) < 1e-6);
+        assert_true(fabs(h->x[i] - tr->x[i]) <= 0.5 * q * (1 + 1e-9));
+        assert_true(fabs(h->f[i] - tr->f[i]) <= 0.5 * fq * (1 + 1e-9));
+        assert_true(h->x_raw[i] == h->x[i]);
+        if (i > 0 && h->v[i] == 0.0)
+            zero_v++;
+        if (i > 0 && h->x[i] != h->x[i - 1])
+            distinct++;
+    }
+    /* rounding error of a moving signal: uniform, std q/√12 */
+    diff_stats(h->x, tr->x, h->n, &mean, &sd);
+    assert_true(tu_close_rel(sd, q / sqrt(12.0), 0.05));
+    /* the velocity is re-differenced from the recorded stroke */
+    for (i = 1; i < h->n; i++)
+        assert_true(fabs(h->v[i] - (h->x[i] - h->x[i - 1]) * 200.0) < 1e-12);
+    assert_true(zero_v > 0);
+    assert_true(distinct > h->n / 2);
+    lf_history_free(h);
+    lf_history_free(tr);
+
+    /* stroke noise: std as asked */
+    lf_synth_default_options(&o);
+    o.stroke_noise = 2e-6;
+    o.seed = 9;
+    h = make(m, &o, &tr);
+    diff_stats(h->x, tr->x, h->n, &mean, &sd);
+    assert_true(tu_close_rel(sd, 2e-6, 0.03));
+    lf_history_free(h);
+    lf_history_free(tr);
+    lf_model_free(m);
+}
+
+/* Replaying the TRUE stroke at the TRUE parameters: the residual is exactly
+ * the injected noise (the noisy run minus the noise-free run, same seed). */
+static void test_replay_truth_residual_is_noise(void **state)
+{
+    lf_model *m = lugre();
+    lf_synth_options o;
+    lf_history *noisy, *clean, *tr = NULL, *tr0 = NULL;
+    double *F;
+    double mean, sd, ssr;
+    lf_error err;
+    size_t i, used;
+    (void)state;
+    lf_synth_default_options(&o);
+    clean = make(m, &o, &tr0);
+    o.force_noise = 300.0;
+    o.stroke_quantum = 1e-5 * LF_INCH_M;
+    o.seed = 77;
+    noisy = make(m, &o, &tr);
+    F = malloc(tr->n * sizeof *F);
+    assert_non_null(F);
+    assert_int_equal(lf_replay(m, P13, tr, F, NULL, &err), LF_OK);
+    for (i = 0; i < tr->n; i++) {
+        double injected = noisy->f[i] - clean->f[i];
+        assert_true(F[i] == tr->f[i]);       /* the truth is the replay */
+        assert_true(F[i] == clean->f[i]);    /* and the noise-free recording */
+        assert_true(tr->x[i] == tr0->x[i]);  /* the true stroke does not see the noise */
+        assert_true(fabs((noisy->f[i] - F[i]) - injected) <= 1e-9 * fabs(F[i]) + 1e-9);
+    }
+    diff_stats(noisy->f, F, tr->n, &mean, &sd);
+    assert_true(tu_close_rel(sd, 300.0, 0.03));
+    /* the same through the objective: SSR of the truth history against the
+     * recorded force = n·(noise rms)² */
+    {
+        lf_history *cp = lf_history_copy(tr, &err);
+        assert_non_null(cp);
+        memcpy(cp->f, noisy->f, cp->n * sizeof *cp->f);
+        assert_int_equal(lf_replay_ssr(m, P13, cp, &ssr, &used, &err), LF_OK);
+        assert_int_equal(used, cp->n);
+        assert_true(tu_close_rel(sqrt(ssr / (double)used), sqrt(mean * mean + sd * sd), 1e-9));
+        lf_history_free(cp);
+    }
+    free(F);
+    lf_history_free(noisy);
+    lf_history_free(clean);
+    lf_history_free(tr);
+    lf_history_free(tr0);
+    lf_model_free(m);
+}
+
+/* Reversal amplitudes (|x| at the stroke's local extrema) of x[0..n-1]. */
+static size_t reversals(const double *x, const double *t, size_t n, double *amp, double *when,
+                        size_t cap)
+{
+    size_t i, k = 0;
+    for (i = 1; i + 1 < n && k < cap; i++)
+        if ((x[i] - x[i - 1]) * (x[i + 1] - x[i]) < 0.0) {
+            amp[k] = fabs(x[i]);
+            when[k] = t[i];
+            k++;
+        }
+    return k;
+}
+
+/* "thesis": many reversals at many different amplitudes and irregular
+ * intervals, unlike a sine. */
+static void test_thesis_is_non_harmonic(void **state)
+{
+    lf_synth_options o;
+    size_t n, k, i, j, bins_used = 0;
+    double *t, *x, amp[400], when[400], lo = INFINITY, hi = 0.0;
+    double gmean = 0.0, gsd = 0.0;
+    int bins[10] = {0};
+    lf_error err;
+    (void)state;
+    lf_synth_default_options(&o);
+    n = lf_synth_sample_count(&o);
+    t = malloc(n * sizeof *t);
+    x = malloc(n * sizeof *x);
+    assert_non_null(t);
+    assert_non_null(x);
+    assert_int_equal(lf_synth_stroke(&o, t, x, n, &err), LF_OK);
+    assert_true(fabs(x[0]) < 1e-15 && fabs(x[n - 1]) < 1e-6 * A02); /* starts, ends at rest */
+    k = reversals(x, t, n, amp, when, 400);
+    assert_true(k >= 30 && k <= 120);
+    for (i = 0; i < k; i++) {
+        int b = (int)(10.0 * amp[i] / A02);
+        if (b > 9)
+            b = 9;
+        bins[b]++;
+        if (amp[i] > hi)
+            hi = amp[i];
+        if (amp[i] < lo)
+            lo = amp[i];
+    }
+    for (j = 0; j < 10; j++)
+        bins_used += bins[j] > 0;
+    /* several distinct amplitudes: reversals in at least 7 of 10 amplitude
+     * bands, from below 10 % to the full amplitude */
+    if (bins_used < 7)
+        fail_msg("reversal amplitudes fill only %zu of 10 bands", bins_used);
+    assert_true(hi > 0.9 * A02 && lo < 0.1 * A02);
+    /* irregular timing: the half-periods vary */
+    for (i = 1; i < k; i++)
+        gmean += when[i] - when[i - 1];
+    gmean /= (double)(k - 1);
+    for (i = 1; i < k; i++)
+        gsd += (when[i] - when[i - 1] - gmean) * (when[i] - when[i - 1] - gmean);
+    gsd = sqrt(gsd / (double)(k - 1));
+    assert_true(gsd / gmean > 0.2);
+
+    /* a sine, for contrast: one amplitude, one half-period */
+    o.program = "sine";
+    assert_int_equal(lf_synth_stroke(&o, t, x, n, &err), LF_OK);
+    k = reversals(x, t, n, amp, when, 400);
+    assert_true(k >= 45);
+    for (i = 0; i < k; i++)
+        assert_true(amp[i] > 0.999 * A02);
+    free(t);
+    free(x);
+}
+
+/* The default test reaches ~±13 kip: Fc + σ2·v while sliding, up to Fs at
+ * breakaway; not beyond ~15 kip. */
+static void test_force_range_13kip(void **state)
+{
+    lf_model *m = lugre();
+    lf_synth_options o;
+    lf_history *h, *tr = NULL;
+    lf_synth_info info;
+    lf_error err;
+    const double kip = 1000.0 * LF_LBF_N;
+    (void)state;
+    lf_synth_default_options(&o);
+    o.force_noise = 300.0;
+    h = make(m, &o, &tr);
+    assert_int_equal(lf_synth_info_compute(h, tr, &info, &err), LF_OK);
+    assert_int_equal(info.n, 10001);
+    assert_true(fabs(info.duration - 50.0) < 1e-9);
+    assert_true(tu_close_rel(info.stroke_peak, A02, 1e-12));
+    assert_true(info.force_max > 12.5 * kip && info.force_max < 15.0 * kip);
+    assert_true(info.force_min < -12.5 * kip && info.force_min > -15.0 * kip);
+    assert_true(info.velocity_peak > 0.3 * LF_INCH_M && info.velocity_peak < 1.0 * LF_INCH_M);
+    assert_true(tu_close_rel(info.force_noise_rms, 300.0, 0.03));
+    assert_true(info.stroke_noise_rms == 0.0);
+    lf_history_free(h);
+    lf_history_free(tr);
+    lf_model_free(m);
+}
+
+static void test_bad_options(void **state)
+{
+    lf_model *m = lugre();
+    lf_synth_options o;
+    lf_history *tr = (lf_history *)1;
+    lf_error err;
+    double bad[LF_P_NBASE];
+    (void)state;
+
+    lf_synth_default_options(&o);
+    o.program = "square";
+    assert_null(lf_synth_make(m, P13, &o, &tr, &err));
+    assert_null(tr);
+    assert_int_equal(err.status, LF_EUSAGE);
+    assert_non_null(strstr(err.msg, "thesis"));
+
+    lf_synth_default_options(&o);
+    o.program = "sine";
+    o.frequency = 120.0; /* above Nyquist at 200 Hz */
+    assert_int_equal(lf_synth_options_check(&o, 1, &err), LF_EUSAGE);
+    assert_non_null(strstr(err.msg, "Nyquist"));
+
+    lf_synth_default_options(&o);
+    o.force_noise = -1.0;
+    assert_int_equal(lf_synth_options_check(&o, 1, &err), LF_EUSAGE);
+    lf_synth_default_options(&o);
+    o.stroke_quantum = NAN;
+    assert_int_equal(lf_synth_options_check(&o, 0, &err), LF_EUSAGE);
+    lf_synth_default_options(&o);
+    o.duration = 0.0;
+    assert_int_equal(lf_synth_options_check(&o, 1, &err), LF_EUSAGE);
+    assert_int_equal(lf_synth_sample_count(&o), 0);
+    assert_int_equal(lf_synth_options_check(&o, 0, &err), LF_OK); /* shape not checked */
+    lf_synth_default_options(&o);
+    o.amplitude = -0.1;
+    assert_int_equal(lf_synth_options_check(&o, 1, &err), LF_EUSAGE);
+    lf_synth_default_options(&o);
+    o.program = "random";
+    o.f0 = 1.0;
+    o.f1 = 0.5;
+    assert_int_equal(lf_synth_options_check(&o, 1, &err), LF_EUSAGE);
+
+    /* invalid parameters: LF_EDATA from the model check */
+    memcpy(bad, P13, sizeof bad);
+    bad[LF_P_FC] = -1.0;
+    lf_synth_default_options(&o);
+    assert_null(lf_synth_make(m, bad, &o, NULL, &err));
+    assert_int_equal(err.status, LF_EDATA);
+    /* NULL options = defaults */
+    {
+        lf_history *h = lf_synth_make(m, P13, NULL, NULL, &err);
+        assert_non_null(h);
+        assert_int_equal(h->n, 10001);
+        lf_history_free(h);
+    }
+    lf_model_free(m);
+}
+
+/* A user's stroke: its times and stroke are the truth; noise as asked. */
+static void test_from_stroke(void **state)
+{
+    lf_model *m = lugre();
+    lf_synth_options o;
+    lf_history *s, *h, *tr = NULL;
+    lf_error err;
+    double mean, sd, *F;
+    size_t i, n = 3001;
+    (void)state;
+    s = lf_history_alloc(n, 0, &err);
+    assert_non_null(s);
+    for (i = 0; i < n; i++) {
+        /* irregular sampling, a two-tone stroke */
+        s->t[i] = 0.01 * (double)i + 0.002 * sin(0.3 * (double)i);
+        s->x[i] = s->x_raw[i] =
+            0.003 * sin(2.0 * s->t[i]) + 0.001 * sin(5.1 * s->t[i] + 0.4);
+    }
+    assert_int_equal(lf_history_difference(s, &err), LF_OK);
+    lf_synth_default_options(&o);
+    o.program = "no-such-program"; /* ignored with a user stroke */
+    o.duration = -1.0;             /* ignored too */
+    o.force_noise = 150.0;
+    o.seed = 3;
+    h = lf_synth_from_stroke(m, P13, s, &o, &tr, &err);
+    if (!h)
+        fail_msg("lf_synth_from_stroke: %s", err.msg);
+    assert_int_equal(h->n, n);
+    F = malloc(n * sizeof *F);
+    assert_non_null(F);
+    assert_int_equal(lf_replay(m, P13, s, F, NULL, &err), LF_OK);
+    for (i = 0; i < n; i++) {
+        assert_true(h->t[i] == s->t[i] && tr->t[i] == s->t[i]);
+        assert_true(tr->x[i] == s->x[i] && h->x[i] == s->x[i]);
+        assert_true(tr->f[i] == F[i]);
+    }
+    diff_stats(h->f, F, n, &mean, &sd);
+    assert_true(tu_close_rel(sd, 150.0, 0.06)); /* 3001 samples: ±1.3 % per σ */
+    lf_history_free(h);
+    lf_history_free(tr);
+
+    /* too short */
+    s->n = 1;
+    assert_null(lf_synth_from_stroke(m, P13, s, &o, NULL, &err));
+    assert_int_equal(err.status, LF_EDATA);
+    s->n = n;
+    /* noise options are still checked */
+    o.force_noise = -5.0;
+    assert_null(lf_synth_from_stroke(m, P13, s, &o, NULL, &err));
+    assert_int_equal(err.status, LF_EUSAGE);
+    free(F);
+    lf_history_free(s);
+    lf_model_free(m);
+}
+
+/* The truth file is a valid parameter file with the true values and a
+ * "synth" block. */
+static void test_truth_dump(void **state)
+{
+    lf_model *m = lugre();
+    lf_paramset *ps, *back;
+    lf_synth_options o;
+    lf_history *h, *tr = NULL;
+    lf_synth_info info;
+    lf_error err;
+    char *text;
+    size_t i;
+    (void)state;
+    ps = lf_paramset_alloc(m, &err);
+    assert_non_null(ps);
+    memcpy(ps->value, P13, sizeof P13);
+    lf_synth_default_options(&o);
+    o.force_noise = 300.0;
+    o.seed = 11;
+    h = make(m, &o, &tr);
+    assert_int_equal(lf_synth_info_compute(h, tr, &info, &err), LF_OK);
+    text = lf_synth_truth_dump(ps, &o, NULL, &info, "lugrefit synth --seed 11", &err);
+    assert_non_null(text);
+    assert_true(text[strlen(text) - 1] == '\n');
+    assert_non_null(strstr(text, "\"format\": \"lugrefit-params/1\""));
+    assert_non_null(strstr(text, "\"synth\""));
+    assert_non_null(strstr(text, "\"program\": \"thesis\""));
+    assert_non_null(strstr(text, "\"seed\": 11"));
+    assert_non_null(strstr(text, "\"samples\": 10001"));
+    assert_non_null(strstr(text, "\"force_noise_rms\""));
+    assert_non_null(strstr(text, "lugrefit synth --seed 11"));
+    back = lf_paramset_parse(text, "truth", &err);
+    if (!back)
+        fail_msg("truth file does not parse: %s", err.msg);
+    for (i = 0; i < LF_P_NBASE; i++)
+        assert_true(back->value[i] == P13[i]); /* exact round trip */
+    /* a rewrite keeps the synth block (unknown keys survive) */
+    {
+        char *again = lf_paramset_dump(back, &err);
+        assert_non_null(again);
+        assert_non_null(strstr(again, "\"synth\""));
+        free(again);
+    }
+    free(text);
+    lf_paramset_free(back);
+    lf_paramset_free(ps);
+    lf_history_free(h);
+    lf_history_free(tr);
+    lf_model_free(m);
+}
+
+/* The shipped default data set is what its documented command makes: read
+ * it, regenerate it in memory, compare within the print rounding. */
+static void test_shipped_dataset(void **state)
+{
+    char csv[4096], par[4096];
+    lf_history *d, *h, *tr = NULL;
+    lf_paramset *ps;
+    lf_model *m = lugre();
+    lf_synth_options o;
+    lf_error err;
+    size_t i;
+    double dx = 0.0, dfmax = 0.0;
+    FILE *fp;
+    (void)state;
+    snprintf(csv, sizeof csv, "%s/datasets/friction-13kip.csv", tu_srcdir());
+    snprintf(par, sizeof par, "%s/datasets/friction-13kip.params.json", tu_srcdir());
+    fp = fopen(csv, "r");
+    if (!fp) {
+        lf_model_free(m);
+        skip();
+    }
+    fclose(fp);
+    d = lf_csv_read(csv, NULL, &err);
+    if (!d)
+        fail_msg("%s", err.msg);
+    ps = lf_paramset_read(par, &err);
+    if (!ps)
+        fail_msg("%s", err.msg);
+    for (i = 0; i < LF_P_NBASE; i++)
+        assert_true(tu_close_rel(ps->value[i], P13[i], 1e-12));
+    /* the options of datasets/make-datasets.sh */
+    lf_synth_default_options(&o);
+    o.force_noise = 300.0;
+    o.stroke_quantum = 1e-5 * LF_INCH_M;
+    o.seed = 1;
+    h = make(m, &o, &tr);
+    assert_int_equal(d->n, 10001);
+    assert_int_equal(h->n, d->n);
+    for (i = 0; i < d->n; i++) {
+        assert_true(fabs(d->t[i] - h->t[i]) < 1e-9);
+        if (fabs(d->x_raw[i] - h->x_raw[i]) > dx)
+            dx = fabs(d->x_raw[i] - h->x_raw[i]);
+        if (fabs(d->f[i] - h->f[i]) > dfmax)
+            dfmax = fabs(d->f[i] - h->f[i]);
+    }
+    assert_true(dx < 1e-12);                          /* quantised: exact multiples */
+    assert_true(dfmax <= 0.5e-6 * 1000.0 * LF_LBF_N * 1.001); /* %.6f kip */
+    lf_history_free(d);
+    lf_history_free(h);
+    lf_history_free(tr);
+    lf_paramset_free(ps);
+    lf_model_free(m);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_defaults),
+        cmocka_unit_test(test_programs_shape),
+        cmocka_unit_test(test_sine_chirp_steps_values),
+        cmocka_unit_test(test_seeds),
+        cmocka_unit_test(test_force_noise_level),
+        cmocka_unit_test(test_quantum),
+        cmocka_unit_test(test_replay_truth_residual_is_noise),
+        cmocka_unit_test(test_thesis_is_non_harmonic),
+        cmocka_unit_test(test_force_range_13kip),
+        cmocka_unit_test(test_bad_options),
+        cmocka_unit_test(test_from_stroke),
+        cmocka_unit_test(test_truth_dump),
+        cmocka_unit_test(test_shipped_dataset),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
