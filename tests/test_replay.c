@@ -288,6 +288,77 @@ static void test_kernel_exp_matches_libm(void **state)
     assert_true(lf_exp_nonpos(-1e4) > 0.0 && lf_exp_nonpos(-1e4) < 1e-307);
 }
 
+static void test_jacobian_matches_central_differences(void **state)
+{
+    /* each column against (F(p + h e_j) − F(p − h e_j)) / 2h, h = 1e-6·p_j */
+    static const double sets[2][LF_P_NBASE] = {
+        {1.5762e9, 2.0e5, 1.7513e5, 53240.0, 62275.0, 3.048e-3},
+        {2.0e7, 5.0e4, 1.0e4, 5000.0, 7000.0, 2e-3}};
+    lf_model *m = lf_model_alloc("lugre", NULL);
+    lf_history *h = make_history(200.0, 20.0, 0.00508);
+    size_t n = h->n, i, j, s;
+    double *F = malloc(n * sizeof *F), *dF = malloc(n * LF_P_NBASE * sizeof *dF);
+    double *Fp = malloc(n * sizeof *Fp), *Fm = malloc(n * sizeof *Fm), *F2 = malloc(n * sizeof *F2);
+    (void)state;
+    for (s = 0; s < 2; s++) {
+        const double *p0 = sets[s];
+        assert_int_equal(lf_replay_jacobian(m, p0, h, F, dF, NULL), LF_OK);
+        assert_int_equal(lf_replay(m, p0, h, F2, NULL, NULL), LF_OK);
+        for (i = 0; i < n; i++)
+            assert_true(fabs(F[i] - F2[i]) <= 1e-9 * fabs(p0[LF_P_FS]));
+        for (j = 0; j < LF_P_NBASE; j++) {
+            double p[LF_P_NBASE], hstep = 1e-6 * p0[j], emax = 0.0, cmax = 0.0;
+            memcpy(p, p0, sizeof p);
+            p[j] = p0[j] + hstep;
+            lf_replay(m, p, h, Fp, NULL, NULL);
+            p[j] = p0[j] - hstep;
+            lf_replay(m, p, h, Fm, NULL, NULL);
+            for (i = 0; i < n; i++) {
+                double fd = (Fp[i] - Fm[i]) / (2 * hstep);
+                emax = fmax(emax, fabs(dF[i * LF_P_NBASE + j] - fd));
+                cmax = fmax(cmax, fabs(fd));
+            }
+            print_message("  set %zu, %-6s: max |analytic - FD| / max |FD| = %.2e\n", s,
+                          m->param[j].name, emax / cmax);
+            assert_true(emax <= 1e-5 * cmax);
+        }
+    }
+    free(F);
+    free(dF);
+    free(Fp);
+    free(Fm);
+    free(F2);
+    lf_history_free(h);
+    lf_model_free(m);
+}
+
+static void test_variable_projection_sums(void **state)
+{
+    /* SSR(σ1, σ2) rebuilt from the sums equals the direct SSR */
+    lf_model *m = lf_model_alloc("lugre", NULL);
+    lf_history *h = make_history(200.0, 10.0, 0.00508);
+    double S[6], F[2001], ssr, p[LF_P_NBASE];
+    size_t i;
+    (void)state;
+    assert_true(h->n <= 2001);
+    lf_replay(m, P13, h, F, NULL, NULL);
+    for (i = 0; i < h->n; i++)
+        h->f[i] = F[i] + 50.0 * sin(0.37 * (double)i);
+    memcpy(p, P13, sizeof p);
+    p[LF_P_SIGMA1] = 3.3e5;
+    p[LF_P_SIGMA2] = 1.1e5;
+    assert_int_equal(lf_replay_vp_sums(m, p, h, S, NULL), LF_OK);
+    lf_replay_ssr(m, p, h, &ssr, NULL, NULL);
+    {
+        double s1 = p[LF_P_SIGMA1], s2 = p[LF_P_SIGMA2];
+        double vp = S[5] - 2 * s1 * S[3] - 2 * s2 * S[4] + s1 * s1 * S[0] + 2 * s1 * s2 * S[1] +
+                    s2 * s2 * S[2];
+        assert_true(tu_close_rel(vp, ssr, 1e-8));
+    }
+    lf_history_free(h);
+    lf_model_free(m);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -300,6 +371,8 @@ int main(void)
         cmocka_unit_test(test_bounded_at_extreme_stiffness),
         cmocka_unit_test(test_ssr_and_stats),
         cmocka_unit_test(test_kernel_exp_matches_libm),
+        cmocka_unit_test(test_jacobian_matches_central_differences),
+        cmocka_unit_test(test_variable_projection_sums),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -56,6 +56,23 @@ typedef struct lf_replay_stats {
 int lf_replay_stats_compute(const lf_history *h, const double *force_model,
                             lf_replay_stats *st, lf_error *err);
 
+/* Model force and its forward sensitivities (the Jacobian of the force
+ * with respect to the parameters), from the same recurrence as the replay.
+ * force: h->n values [N]; dF: row-major h->n × m->np, dF[i*np + j] =
+ * ∂F_i/∂p_j [N per parameter unit].  Both caller-owned.  Only the plain
+ * "lugre" model (LF_EUSAGE otherwise). */
+int lf_replay_jacobian(const lf_model *m, const double *p, const lf_history *h,
+                       double *force, double *dF, lf_error *err);
+
+/* Variable projection: the force is linear in σ1 and σ2,
+ *   F = σ0·z + σ1·w + σ2·v,  w = dz/dt,
+ * with z and w independent of them.  Fills sums[6] over the counted
+ * samples, with y = f_meas − σ0·z:
+ *   {Σw², Σw·v, Σv², Σw·y, Σv·y, Σy²}
+ * (σ1 and σ2 in p are not used).  h must have a force channel. */
+int lf_replay_vp_sums(const lf_model *m, const double *p, const lf_history *h,
+                      double *sums, lf_error *err);
+
 #ifdef __cplusplus
 }
 #endif
