@@ -8,6 +8,7 @@
 #include "lugrefit/atomic.h"
 #include "lugrefit/params.h"
 #include "lugrefit/replay.h"
+#include "lugrefit/report.h"
 
 static void help(void)
 {
@@ -23,6 +24,8 @@ static void help(void)
            "  -o OUT.csv        write time [s],stroke [m],velocity [m/s],force_measured [N],\n"
            "                    force_model [N],residual [N],z [m] (only the samples that\n"
            "                    count, see --max-stroke); written atomically\n"
+           "  --plot OUT.png    measured and model force against time, the residual, and\n"
+           "                    the force-stroke loops (PNG)\n"
            "  --json            print {\"n\",\"ssr\",\"rms\",\"rel_rms\",\"seconds\"} on stdout\n"
            "%s\n"
            "The residual is measured minus model; rms = sqrt(ssr/n); rel_rms = rms of\n"
@@ -58,7 +61,7 @@ static int write_csv(const char *path, const lf_history *h, const double *F, con
 int cmd_replay(int argc, char **argv)
 {
     tool_data_flags df = {0};
-    const char *data = NULL, *params = NULL, *out = NULL;
+    const char *data = NULL, *params = NULL, *out = NULL, *plot = NULL;
     int json = 0, i, r, rc;
     lf_error err = {0};
     lf_history *h = NULL;
@@ -79,6 +82,7 @@ int cmd_replay(int argc, char **argv)
         }
         if ((r = tool_flag_value(argc, argv, &i, "--params", &params)) != 0 ||
             (r = tool_flag_value(argc, argv, &i, "-o", &out)) != 0 ||
+            (r = tool_flag_value(argc, argv, &i, "--plot", &plot)) != 0 ||
             (r = tool_flag_value(argc, argv, &i, "--output", &out)) != 0) {
             if (r < 0)
                 return LF_EUSAGE;
@@ -119,6 +123,8 @@ int cmd_replay(int argc, char **argv)
         goto fail;
     if (out && (rc = write_csv(out, h, F, z, &err)) != LF_OK)
         goto fail;
+    if (plot && (rc = lf_plot_replay(plot, h, F, NULL, &err)) != LF_OK)
+        goto fail;
     if (json) {
         printf("{\"n\": %zu, \"ssr\": %.10g, \"rms\": %.10g, \"rel_rms\": %.10g, "
                "\"seconds\": %.6g}\n",
@@ -145,6 +151,8 @@ int cmd_replay(int argc, char **argv)
         printf("  ssr            %.6g N^2\n", st.ssr);
         if (out)
             printf("  wrote          %s\n", out);
+        if (plot)
+            printf("  wrote          %s\n", plot);
     }
     rc = LF_OK;
 fail:

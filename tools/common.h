@@ -9,12 +9,15 @@
 #include "lugrefit/csv.h"
 #include "lugrefit/history.h"
 #include "lugrefit/status.h"
+#include "lugrefit/units.h"
 
 /* Each subcommand: argv[0] is the subcommand name; returns the exit code. */
 int cmd_synth(int argc, char **argv);
 int cmd_replay(int argc, char **argv);
 int cmd_surface(int argc, char **argv);
 int cmd_bench(int argc, char **argv);
+int cmd_tour(int argc, char **argv);
+int cmd_fit(int argc, char **argv);
 
 /* Prints "lugrefit: MESSAGE" to stderr and returns the status (exit code). */
 int tool_fail(const lf_error *err);

@@ -14,8 +14,10 @@ typedef struct {
 static const command commands[] = {
     {"synth", cmd_synth, "make a synthetic test history (stroke program + model force + noise)"},
     {"replay", cmd_replay, "model force for a measured stroke, beside the measured force"},
+    {"fit", cmd_fit, "identify the parameters (grid + Ceres/NLopt), with uncertainty"},
     {"surface", cmd_surface, "sum of squared residuals over a 1-D or 2-D parameter grid"},
     {"bench", cmd_bench, "speed figures on a synthetic 12,000-sample history"},
+    {"tour", cmd_tour, "the main job on the shipped default data"},
 };
 
 static void usage(FILE *fp)

@@ -1,0 +1,55 @@
+/* lugrefit — private helpers shared by the report files. */
+#ifndef LF_REPORT_PRIV_H
+#define LF_REPORT_PRIV_H
+
+#include <stddef.h>
+#include <stdio.h>
+
+#include "lugrefit/report.h"
+
+/* The mapping of SSR values to [0, 1] chosen for a grid. */
+typedef struct rp_scale {
+    int log;       /* 1: log10 */
+    int valid;     /* 0: no finite value at all */
+    double lo, hi; /* smallest / largest finite value */
+    double floor;  /* log scale: values below are drawn as floor (> 0) */
+    double a, b;   /* mapped range: linear lo..hi or log10 floor..hi */
+} rp_scale;
+
+/* A log scale spans at most 8 decades below the largest value; smaller
+ * values (and 0) are drawn at the floor. */
+#define RP_LOG_FLOOR 1e-8
+
+/* Chooses the scale for n values (NaN/inf ignored). */
+void rp_scale_choose(const double *v, size_t n, lf_report_scale want, rp_scale *s);
+
+/* Level in [0, 1] of value v (NaN for NaN). */
+double rp_scale_level(const rp_scale *s, double v);
+
+/* The value at level u in [0, 1] (inverse of rp_scale_level). */
+double rp_scale_value(const rp_scale *s, double u);
+
+/* Transformed value: log10(max(v, floor)) on a log scale, v otherwise. */
+double rp_scale_t(const rp_scale *s, double v);
+
+/* Shortest "%.Ng" (N <= 17) that reads back as exactly v; "nan"/"inf"
+ * spelled out.  buf needs 32 bytes. */
+void rp_num_exact(char *buf, size_t size, double v);
+
+/* A short human-readable number for ticks (3-4 significant digits; plain
+ * digits for 1e3 <= |v| < 1e6). */
+void rp_num_short(char *buf, size_t size, double v);
+
+/* "NAME [UNIT]" of axis k of r. */
+void rp_axis_label(const lf_scan_result *r, size_t k, char *buf, size_t size);
+
+/* Unit of axis k ("" if unknown); static storage of the model. */
+const char *rp_axis_unit(const lf_scan_result *r, size_t k);
+
+/* Checks that fp has no error; LF_ECANTCREAT otherwise. */
+int rp_stream_check(FILE *fp, lf_error *err);
+
+/* Common checks of a result handed to a report function. */
+int rp_result_check(const lf_scan_result *r, const char *fn, lf_error *err);
+
+#endif

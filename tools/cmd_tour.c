@@ -1,0 +1,185 @@
+/* lugrefit tour — the main job on the shipped default data.
+ *
+ * For now: replay the 13-kip friction test with the thesis's Table 1 and
+ * with the parameters the synthetic test was made with, then the residual
+ * surfaces the thesis drew (SSR against sigma0, sigma1, sigma2, and over the
+ * Fs–vs plane).  Each step is an ordinary subcommand, printed first so the
+ * user can rerun it. */
+#include <errno.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include "common.h"
+
+#ifndef LUGREFIT_SRC_DATADIR
+#define LUGREFIT_SRC_DATADIR ""
+#endif
+#ifndef LUGREFIT_INSTALL_DATADIR
+#define LUGREFIT_INSTALL_DATADIR ""
+#endif
+
+static void help(void)
+{
+    printf("usage: lugrefit tour [--data DIR] [--out DIR] [--quick]\n\n"
+           "The main job on the shipped default data (datasets/friction-13kip.csv, a\n"
+           "synthetic 13-kip friction test modelled on the thesis's Taylor Devices test):\n"
+           "  1. replay the stroke with the thesis's Table 1 parameters;\n"
+           "  2. replay it with the parameters the test was made with (the error falls\n"
+           "     to the injected force noise);\n"
+           "  3. the residual surfaces of the thesis: SSR against sigma0, sigma1 and\n"
+           "     sigma2, and the Fs-vs map with every local minimum.\n"
+           "Each step is printed as the lugrefit command that does it.\n\n"
+           "  --data DIR   where the datasets are (default: ./datasets, then the\n"
+           "               source tree's, then the installed copy; env LUGREFIT_DATA)\n"
+           "  --out DIR    where figures and CSVs go (default: out/tour)\n"
+           "  --quick      coarser grids\n");
+}
+
+static int is_dir_with(const char *dir, const char *file)
+{
+    char p[4096];
+    snprintf(p, sizeof p, "%s/%s", dir, file);
+    return access(p, R_OK) == 0;
+}
+
+static int mkdir_p(const char *path)
+{
+    char buf[4096];
+    size_t i, n = strlen(path);
+    if (n >= sizeof buf)
+        return -1;
+    memcpy(buf, path, n + 1);
+    for (i = 1; i <= n; i++) {
+        if (buf[i] == '/' || buf[i] == '\0') {
+            char c = buf[i];
+            buf[i] = '\0';
+            if (mkdir(buf, 0777) != 0 && errno != EEXIST)
+                return -1;
+            buf[i] = c;
+        }
+    }
+    return 0;
+}
+
+static int run(int (*fn)(int, char **), int argc, char **argv)
+{
+    int i, rc;
+    printf("\n$ lugrefit");
+    for (i = 0; i < argc; i++)
+        printf(" %s", argv[i]);
+    printf("\n");
+    fflush(stdout);
+    rc = fn(argc, argv);
+    fflush(stdout);
+    if (rc != 0)
+        fprintf(stderr, "lugrefit: tour: step '%s' failed (exit %d)\n", argv[0], rc);
+    return rc;
+}
+
+int cmd_tour(int argc, char **argv)
+{
+    const char *data = getenv("LUGREFIT_DATA"), *out = "out/tour";
+    char csv[4096], truth[4096], table1[4096], f[12][4096];
+    int i, rc, quick = 0;
+    for (i = 1; i < argc; i++) {
+        int r;
+        if (tool_is_help(argv[i])) {
+            help();
+            return 0;
+        }
+        if (tool_flag(argv, i, "--quick")) {
+            quick = 1;
+            continue;
+        }
+        if ((r = tool_flag_value(argc, argv, &i, "--data", &data)) != 0 ||
+            (r = tool_flag_value(argc, argv, &i, "--out", &out)) != 0) {
+            if (r < 0)
+                return LF_EUSAGE;
+            continue;
+        }
+        return tool_usage_error("tour", "unknown option '%s'", argv[i]);
+    }
+    if (!data || !*data) {
+        if (is_dir_with("datasets", "friction-13kip.csv"))
+            data = "datasets";
+        else if (*LUGREFIT_SRC_DATADIR && is_dir_with(LUGREFIT_SRC_DATADIR, "friction-13kip.csv"))
+            data = LUGREFIT_SRC_DATADIR;
+        else
+            data = LUGREFIT_INSTALL_DATADIR;
+    }
+    if (!is_dir_with(data, "friction-13kip.csv")) {
+        fprintf(stderr, "lugrefit: tour: cannot find friction-13kip.csv in '%s' "
+                        "(give --data DIR)\n", data);
+        return LF_ENOINPUT;
+    }
+    if (mkdir_p(out) != 0) {
+        fprintf(stderr, "lugrefit: tour: cannot create the output folder '%s': %s\n", out,
+                strerror(errno));
+        return LF_ECANTCREAT;
+    }
+    snprintf(csv, sizeof csv, "%s/friction-13kip.csv", data);
+    snprintf(truth, sizeof truth, "%s/friction-13kip.params.json", data);
+    snprintf(table1, sizeof table1, "%s/../fits/thesis-table1-13kip.json", data);
+
+    printf("lugrefit tour: the 13-kip friction test (synthetic; see %s/README.md)\n", data);
+    printf("\n== 1. Replay with the thesis's Table 1 (sigma1 as printed) ==\n");
+    if (access(table1, R_OK) == 0) {
+        char *a[] = {"replay", csv, "--params", table1, NULL};
+        if ((rc = run(cmd_replay, 4, a)) != 0)
+            return rc;
+    } else {
+        printf("(fits/thesis-table1-13kip.json not found beside the datasets; skipped)\n");
+    }
+    printf("\n== 2. Replay with the parameters the test was made with ==\n");
+    snprintf(f[0], sizeof f[0], "%s/replay.csv", out);
+    snprintf(f[1], sizeof f[1], "%s/replay.png", out);
+    {
+        char *a[] = {"replay", csv, "--params", truth, "-o", f[0], "--plot", f[1], NULL};
+        if ((rc = run(cmd_replay, 8, a)) != 0)
+            return rc;
+    }
+    printf("\n== 3. Residual surfaces (thesis Figures 28-33) ==\n");
+    {
+        const char *n1 = quick ? "21" : "41", *n2 = quick ? "21" : "41";
+        char v0[128], v1[128], v2[128], vfs[128], vvs[128];
+        snprintf(v0, sizeof v0, "sigma0=1e8:1e10:%s:log", n1);
+        snprintf(v1, sizeof v1, "sigma1=1e3:1e7:%s:log", n1);
+        snprintf(v2, sizeof v2, "sigma2=0:4e5:%s", n1);
+        snprintf(vfs, sizeof vfs, "Fs=53300:75000:%s", n2);
+        snprintf(vvs, sizeof vvs, "vs=3e-4:3e-2:%s:log", n2);
+        snprintf(f[2], sizeof f[2], "%s/surface-sigma0.png", out);
+        snprintf(f[3], sizeof f[3], "%s/surface-sigma1.png", out);
+        snprintf(f[4], sizeof f[4], "%s/surface-sigma2.png", out);
+        snprintf(f[5], sizeof f[5], "%s/surface-Fs-vs.png", out);
+        snprintf(f[6], sizeof f[6], "%s/surface-Fs-vs.csv", out);
+        {
+            char *a[] = {"surface", csv, "--params", truth, "--vary", v0, "--plot", f[2],
+                         "--quiet", NULL};
+            if ((rc = run(cmd_surface, 9, a)) != 0)
+                return rc;
+        }
+        {
+            char *a[] = {"surface", csv, "--params", truth, "--vary", v1, "--plot", f[3],
+                         "--quiet", NULL};
+            if ((rc = run(cmd_surface, 9, a)) != 0)
+                return rc;
+        }
+        {
+            char *a[] = {"surface", csv, "--params", truth, "--vary", v2, "--plot", f[4],
+                         "--quiet", NULL};
+            if ((rc = run(cmd_surface, 9, a)) != 0)
+                return rc;
+        }
+        {
+            char *a[] = {"surface", csv, "--params", truth, "--vary", vfs, "--vary", vvs,
+                         "--plot", f[5], "-o", f[6], "--quiet", NULL};
+            if ((rc = run(cmd_surface, 13, a)) != 0)
+                return rc;
+        }
+    }
+    printf("\nFigures and tables are in %s/.\n", out);
+    return 0;
+}
