@@ -23,4 +23,12 @@ void lf_kernel_replay(const double *p, const double *t, const double *v, size_t 
 double lf_kernel_ssr(const double *p, const double *t, const double *v, const double *f,
                      const unsigned char *mask, size_t n);
 
+/* Variable-projection sums (see lf_replay_vp_sums). */
+void lf_kernel_vp_sums(const double *p, const double *t, const double *v, const double *f,
+                       const unsigned char *mask, size_t n, double *sums);
+
+/* Force and its sensitivities, dF row-major n × np (base columns only). */
+void lf_kernel_jacobian(const double *p, const double *t, const double *v, size_t n,
+                        size_t np, double *force, double *dF);
+
 #endif
