@@ -87,6 +87,9 @@ static void synth_help(FILE *fp)
             "  --noise F           std of the force noise, default 0 (e.g. 300N, 0.067kip)\n"
             "  --stroke-noise L    std of the stroke noise, default 0 (e.g. 1e-4in, 2um)\n"
             "  --quantize L        stroke step: the recorded stroke is rounded to multiples of L\n"
+            "  --dither L          add a sinusoidal dither of amplitude L to the true stroke\n"
+            "                      (below Fc/sigma0 it stays in presliding and excites sigma1)\n"
+            "  --dither-frequency HZ   its frequency (default 20 Hz)\n"
             "                      (an LVDT/ADC step, e.g. 1e-5in); default 0 = none\n"
             "  --force-quantum F   force step of the recorded force, default 0 = none\n"
             "  --seed K            seed of the random numbers (gsl_rng_mt19937), an integer\n"
@@ -385,6 +388,8 @@ int cmd_synth(int argc, char **argv)
         QFLAG("--quantize", LF_DIM_LENGTH, stroke_quantum, 0)
         QFLAG("--quantise", LF_DIM_LENGTH, stroke_quantum, 0)
         QFLAG("--force-quantum", LF_DIM_FORCE, force_quantum, 0)
+        QFLAG("--dither", LF_DIM_LENGTH, dither_amplitude, 0)
+        HZFLAG("--dither-frequency", dither_frequency)
         HZFLAG("--rate", rate)
         HZFLAG("--frequency", frequency)
         HZFLAG("--f0", f0)

@@ -87,6 +87,8 @@ void lf_synth_default_options(lf_synth_options *opt)
     opt->force_noise = 0.0;
     opt->stroke_noise = 0.0;
     opt->stroke_quantum = 0.0;
+    opt->dither_amplitude = 0.0;
+    opt->dither_frequency = 20.0;
     opt->force_quantum = 0.0;
     opt->seed = 1;
 }
@@ -137,10 +139,14 @@ int lf_synth_options_check(const lf_synth_options *opt, int check_program, lf_er
     if ((rc = check_nonneg(opt->force_noise, "the force noise", "N", err)) ||
         (rc = check_nonneg(opt->stroke_noise, "the stroke noise", "m", err)) ||
         (rc = check_nonneg(opt->stroke_quantum, "the stroke quantum", "m", err)) ||
+        (rc = check_nonneg(opt->dither_amplitude, "the dither amplitude", "m", err)) ||
         (rc = check_nonneg(opt->force_quantum, "the force quantum", "N", err)))
         return rc;
     if (!check_program)
         return LF_OK;
+    if (opt->dither_amplitude > 0.0 &&
+        (rc = check_freq(opt->dither_frequency, opt->rate, "the dither frequency", err)))
+        return rc;
     k = program_index(prog_name(opt));
     if (k < 0) {
         char list[256] = "";
@@ -395,9 +401,17 @@ int lf_synth_stroke(const lf_synth_options *opt, double *t, double *x, size_t n,
         program_steps(opt, t, x, n);
         break;
     case PROG_RANDOM:
-        return program_random(opt, t, x, n, err);
+        if ((rc = program_random(opt, t, x, n, err)) != LF_OK)
+            return rc;
+        break;
     default:
         return lf_error_set(err, LF_EINTERNAL, "unhandled stroke program");
+    }
+    if (opt->dither_amplitude > 0.0) {
+        const double T = t[n - 1], tt = taper_length(T);
+        for (i = 0; i < n; i++)
+            x[i] += opt->dither_amplitude * taper(t[i], T, tt) *
+                    sin(2.0 * LF_SYNTH_PI * opt->dither_frequency * t[i]);
     }
     return LF_OK;
 }
@@ -671,6 +685,10 @@ char *lf_synth_truth_dump(const lf_paramset *truth, const lf_synth_options *opt,
     bad |= put_quantity(syn, "stroke_noise", opt->stroke_noise, "m");
     bad |= put_quantity(syn, "stroke_quantum", opt->stroke_quantum, "m");
     bad |= put_quantity(syn, "force_quantum", opt->force_quantum, "N");
+    if (opt->dither_amplitude > 0.0) {
+        bad |= put_quantity(syn, "dither_amplitude", opt->dither_amplitude, "m");
+        bad |= put_quantity(syn, "dither_frequency", opt->dither_frequency, "Hz");
+    }
     bad |= json_object_set_new(syn, "seed", json_integer((json_int_t)opt->seed));
     bad |= json_object_set_new(syn, "rng", json_string("gsl_rng_mt19937"));
     if (info) {

@@ -94,6 +94,11 @@ typedef struct lf_synth_options {
     double stroke_noise;   /* [m] std of the recorded stroke noise, default 0 */
     double stroke_quantum; /* [m] stroke step (LVDT/ADC), 0 = none (default) */
     double force_quantum;  /* [N] force step, 0 = none (default) */
+    /* A small sinusoidal dither added to any program's true stroke (same
+     * tapers), to excite the presliding regime and so sigma1: amplitude
+     * [m] (0 = none, default) at dither_frequency [Hz] (default 20). */
+    double dither_amplitude;
+    double dither_frequency;
     unsigned long seed;    /* RNG seed, default 1 */
 } lf_synth_options;
 
