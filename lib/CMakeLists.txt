@@ -16,7 +16,7 @@ target_link_libraries(lugrefit PRIVATE
   $<BUILD_INTERFACE:lugrefit_warnings>
   $<BUILD_INTERFACE:lugrefit_libcsv>
   PkgConfig::GSL PkgConfig::JANSSON PkgConfig::NLOPT PkgConfig::PLPLOT
-  OpenMP::OpenMP_C)
+  OpenMP::OpenMP_C Ceres::ceres)
 target_link_libraries(lugrefit PUBLIC ${LIBM})
 
 install(TARGETS lugrefit EXPORT lugrefitTargets

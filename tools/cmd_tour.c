@@ -27,10 +27,11 @@ static void help(void)
            "The main job on the shipped default data (datasets/friction-13kip.csv, a\n"
            "synthetic 13-kip friction test modelled on the thesis's Taylor Devices test):\n"
            "  1. replay the stroke with the thesis's Table 1 parameters;\n"
-           "  2. replay it with the parameters the test was made with (the error falls\n"
-           "     to the injected force noise);\n"
-           "  3. the residual surfaces of the thesis: SSR against sigma0, sigma1 and\n"
-           "     sigma2, and the Fs-vs map with every local minimum.\n"
+           "  2. fit the six parameters with no start file (grid, then Levenberg-Marquardt),\n"
+           "     with standard errors and which parameters the test cannot determine;\n"
+           "  3. replay with the fit (the error falls to the injected force noise);\n"
+           "  4. the residual surfaces of the thesis around the fit: SSR against sigma0,\n"
+           "     sigma1 and sigma2, and the Fs-vs map with every local minimum.\n"
            "Each step is printed as the lugrefit command that does it.\n\n"
            "  --data DIR   where the datasets are (default: ./datasets, then the\n"
            "               source tree's, then the installed copy; env LUGREFIT_DATA)\n"
@@ -125,23 +126,32 @@ int cmd_tour(int argc, char **argv)
     snprintf(table1, sizeof table1, "%s/../fits/thesis-table1-13kip.json", data);
 
     printf("lugrefit tour: the 13-kip friction test (synthetic; see %s/README.md)\n", data);
-    printf("\n== 1. Replay with the thesis's Table 1 (sigma1 as printed) ==\n");
+    printf("\n== 1. The thesis's Table 1 on this test (sigma1 as printed) ==\n");
     if (access(table1, R_OK) == 0) {
-        char *a[] = {"replay", csv, "--params", table1, NULL};
-        if ((rc = run(cmd_replay, 4, a)) != 0)
+        char *a[] = {"replay", csv, "--params", table1, "--quiet", NULL};
+        if ((rc = run(cmd_replay, 5, a)) != 0)
             return rc;
     } else {
         printf("(fits/thesis-table1-13kip.json not found beside the datasets; skipped)\n");
     }
-    printf("\n== 2. Replay with the parameters the test was made with ==\n");
+    printf("\n== 2. Fit with no start file: grid, then Levenberg-Marquardt ==\n");
+    snprintf(f[7], sizeof f[7], "%s/fit.json", out);
+    {
+        char *a[] = {"fit", csv, "-o", f[7], "--quiet", NULL};
+        if ((rc = run(cmd_fit, 5, a)) != 0)
+            return rc;
+    }
+    printf("\n(the test was made with the parameters in %s)\n", truth);
+    printf("\n== 3. Replay with the fit ==\n");
     snprintf(f[0], sizeof f[0], "%s/replay.csv", out);
     snprintf(f[1], sizeof f[1], "%s/replay.png", out);
     {
-        char *a[] = {"replay", csv, "--params", truth, "-o", f[0], "--plot", f[1], NULL};
-        if ((rc = run(cmd_replay, 8, a)) != 0)
+        char *a[] = {"replay", csv, "--params", f[7], "-o", f[0], "--plot", f[1], "--quiet",
+                     NULL};
+        if ((rc = run(cmd_replay, 9, a)) != 0)
             return rc;
     }
-    printf("\n== 3. Residual surfaces (thesis Figures 28-33) ==\n");
+    printf("\n== 4. Residual surfaces around the fit (thesis Figures 28-33) ==\n");
     {
         const char *n1 = quick ? "21" : "41", *n2 = quick ? "21" : "41";
         char v0[128], v1[128], v2[128], vfs[128], vvs[128];
@@ -156,25 +166,25 @@ int cmd_tour(int argc, char **argv)
         snprintf(f[5], sizeof f[5], "%s/surface-Fs-vs.png", out);
         snprintf(f[6], sizeof f[6], "%s/surface-Fs-vs.csv", out);
         {
-            char *a[] = {"surface", csv, "--params", truth, "--vary", v0, "--plot", f[2],
+            char *a[] = {"surface", csv, "--params", f[7], "--vary", v0, "--plot", f[2],
                          "--quiet", NULL};
             if ((rc = run(cmd_surface, 9, a)) != 0)
                 return rc;
         }
         {
-            char *a[] = {"surface", csv, "--params", truth, "--vary", v1, "--plot", f[3],
+            char *a[] = {"surface", csv, "--params", f[7], "--vary", v1, "--plot", f[3],
                          "--quiet", NULL};
             if ((rc = run(cmd_surface, 9, a)) != 0)
                 return rc;
         }
         {
-            char *a[] = {"surface", csv, "--params", truth, "--vary", v2, "--plot", f[4],
+            char *a[] = {"surface", csv, "--params", f[7], "--vary", v2, "--plot", f[4],
                          "--quiet", NULL};
             if ((rc = run(cmd_surface, 9, a)) != 0)
                 return rc;
         }
         {
-            char *a[] = {"surface", csv, "--params", truth, "--vary", vfs, "--vary", vvs,
+            char *a[] = {"surface", csv, "--params", f[7], "--vary", vfs, "--vary", vvs,
                          "--plot", f[5], "-o", f[6], "--quiet", NULL};
             if ((rc = run(cmd_surface, 13, a)) != 0)
                 return rc;

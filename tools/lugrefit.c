@@ -1,4 +1,5 @@
 /* lugrefit — the command-line program: git-style subcommand dispatch. */
+#include <malloc.h>
 #include <stdio.h>
 #include <string.h>
 
@@ -16,6 +17,7 @@ static const command commands[] = {
     {"replay", cmd_replay, "model force for a measured stroke, beside the measured force"},
     {"fit", cmd_fit, "identify the parameters (grid + Ceres/NLopt), with uncertainty"},
     {"surface", cmd_surface, "sum of squared residuals over a 1-D or 2-D parameter grid"},
+    {"compare", cmd_compare, "parameter sets side by side: rms, noise ratio, AIC/BIC, regimes"},
     {"bench", cmd_bench, "speed figures on a synthetic 12,000-sample history"},
     {"tour", cmd_tour, "the main job on the shipped default data"},
 };
@@ -41,6 +43,11 @@ static void usage(FILE *fp)
 int main(int argc, char **argv)
 {
     size_t i;
+    /* Fits allocate and free buffers of a few MB per solver iteration; kept
+     * on the heap instead of fresh mmaps, they are not zero-filled by the
+     * kernel page by page each time. */
+    mallopt(M_MMAP_THRESHOLD, 256 * 1024 * 1024);
+    mallopt(M_TRIM_THRESHOLD, 512 * 1024 * 1024);
     if (argc < 2) {
         usage(stderr);
         return LF_EUSAGE;

@@ -9,6 +9,7 @@
 #include <omp.h>
 #endif
 
+#include "lugrefit/fit.h"
 #include "lugrefit/model.h"
 #include "lugrefit/replay.h"
 #include "lugrefit/synth.h"
@@ -31,6 +32,7 @@ void lf_bench_default_options(lf_bench_options *opt)
     opt->samples = 12000;
     opt->repeats = 201;
     opt->sets = 256;
+    opt->fit_repeats = 9;
 }
 
 int lf_bench_run(const lf_bench_options *opt_in, lf_bench_result *res, lf_error *err)
@@ -116,6 +118,44 @@ int lf_bench_run(const lf_bench_options *opt_in, lf_bench_result *res, lf_error 
         free(B);
         qsort(T, reps, sizeof *T, cmp_double);
         res->batched_ns_per_sample_per_set = T[reps / 2];
+    }
+    /* the Jacobian: force and its six sensitivities */
+    {
+        double *dF = malloc(n * LF_P_NBASE * sizeof *dF);
+        if (!dF) {
+            rc = lf_error_set(err, LF_EINTERNAL, "out of memory");
+            goto done;
+        }
+        for (k = 0; k < opt.repeats; k++) {
+            double t0 = now_s();
+            if ((rc = lf_replay_jacobian(m, p13, h, F, dF, err)) != LF_OK) {
+                free(dF);
+                goto done;
+            }
+            T[k] = (now_s() - t0) / (double)n * 1e9;
+            sink += dF[n * LF_P_NBASE - 1];
+        }
+        free(dF);
+        qsort(T, opt.repeats, sizeof *T, cmp_double);
+        res->jacobian_ns_per_sample = T[opt.repeats / 2];
+    }
+    /* a whole fit with no start file */
+    if (opt.fit_repeats > 0) {
+        size_t reps = opt.fit_repeats < opt.repeats ? opt.fit_repeats : opt.repeats;
+        const lf_history *hs[1];
+        hs[0] = h;
+        for (k = 0; k < reps; k++) {
+            lf_fit_result *fr = NULL;
+            double t0 = now_s();
+            if ((rc = lf_fit(m, hs, 1, NULL, &fr, err)) != LF_OK)
+                goto done;
+            T[k] = now_s() - t0;
+            sink += fr->rms;
+            lf_fit_result_free(fr);
+        }
+        qsort(T, reps, sizeof *T, cmp_double);
+        res->fit_seconds = T[reps / 2];
+        res->fit_repeats = reps;
     }
     if (!isfinite(sink))
         rc = lf_error_set(err, LF_EINTERNAL, "benchmark produced a non-finite result");

@@ -21,6 +21,7 @@ typedef struct lf_bench_options {
     size_t samples;  /* history length, default 12000 */
     size_t repeats;  /* timed runs per figure, default 201 (odd: a true median) */
     size_t sets;     /* parameter sets per batched call, default 256 */
+    size_t fit_repeats; /* fits timed, default 9 (0 = skip the fit figure) */
 } lf_bench_options;
 
 void lf_bench_default_options(lf_bench_options *opt);
@@ -32,6 +33,9 @@ typedef struct lf_bench_result {
     double replay_ns_per_sample_q1, replay_ns_per_sample_q3; /* quartiles */
     double ssr_ns_per_sample;             /* lf_replay_ssr, median */
     double batched_ns_per_sample_per_set; /* lf_replay_ssr_batch wall time / (n·sets) */
+    double jacobian_ns_per_sample;        /* lf_replay_jacobian (force + 6 sensitivities) */
+    double fit_seconds;                   /* lf_fit with no start (grid + ceres), median */
+    size_t fit_repeats;
 } lf_bench_result;
 
 /* Runs the benchmarks.  opt may be NULL (defaults).  Returns LF_OK, or
