@@ -18,6 +18,7 @@ int cmd_surface(int argc, char **argv);
 int cmd_bench(int argc, char **argv);
 int cmd_tour(int argc, char **argv);
 int cmd_fit(int argc, char **argv);
+int cmd_compare(int argc, char **argv);
 
 /* Prints "lugrefit: MESSAGE" to stderr and returns the status (exit code). */
 int tool_fail(const lf_error *err);

@@ -18,20 +18,20 @@
 
 #include "lugrefit/atomic.h"
 
-/* cmap0 colours */
+/* cmap0 colours (the list is in priv.h, shared with fit_report.c) */
 enum {
-    C_BG = 0,
-    C_FG = 1,      /* axes, text */
-    C_GRID = 2,    /* light grid lines */
-    C_MEAS = 3,    /* measured */
-    C_MODEL = 4,   /* model */
-    C_RESID = 5,   /* residual */
-    C_CONT = 6,    /* contour lines on the map */
-    C_WHITE = 7,
-    C_BEST = 8,    /* best minimum */
-    C_MARK = 9,    /* other minima */
-    C_ZERO = 10,   /* zero line */
-    C_N = 11
+    C_BG = RP_C_BG,
+    C_FG = RP_C_FG,
+    C_GRID = RP_C_GRID,
+    C_MEAS = RP_C_MEAS,
+    C_MODEL = RP_C_MODEL,
+    C_RESID = RP_C_RESID,
+    C_CONT = RP_C_CONT,
+    C_WHITE = RP_C_WHITE,
+    C_BEST = RP_C_BEST,
+    C_MARK = RP_C_MARK,
+    C_ZERO = RP_C_ZERO,
+    C_N = RP_C_N
 };
 
 #define DIGIT_DROP 0.25 /* of the character height */
@@ -318,7 +318,7 @@ static void text_labels(const label_data *ld, const char *x, const char *y, cons
         plmtex("b", 3.2, 0.5, 0.5, x);
     if (y) {
         size_t n = ld && ld->maxlen_y > 2 ? ld->maxlen_y : 2;
-        plmtex("l", 2.0 + 0.78 * (double)n, 0.5, 0.5, y);
+        plmtex("l", 2.1 + 0.84 * (double)n, 0.5, 0.5, y);
     }
     if (title && *title) {
         plschr(0.0, 1.1);
@@ -841,3 +841,51 @@ done:
     free(x);
     return rc;
 }
+
+/* ----------------------------------- figures drawn by other report files */
+
+struct rp_figure {
+    plot_ctx pc; /* heap-held: PLplot keeps pointers to pc.plerr/pc.plmsg */
+    label_data ld;
+};
+
+int rp_figure_begin(rp_figure **out, const char *path, int width, int height, lf_error *err)
+{
+    rp_figure *fig;
+    int rc;
+    if (!out)
+        return lf_error_set(err, LF_EINTERNAL, "rp_figure_begin: NULL argument");
+    *out = NULL;
+    if (!(fig = calloc(1, sizeof *fig)))
+        return lf_error_set(err, LF_EINTERNAL, "out of memory while drawing");
+    if ((rc = plot_begin(&fig->pc, path, width, height, err)) != LF_OK) {
+        free(fig);
+        return rc;
+    }
+    *out = fig;
+    return LF_OK;
+}
+
+int rp_figure_end(rp_figure *fig, const char *path, int rc, lf_error *err)
+{
+    int out;
+    if (!fig)
+        return rc != LF_OK ? rc : lf_error_set(err, LF_EINTERNAL, "rp_figure_end: NULL figure");
+    out = plot_end(&fig->pc, path, rc, err);
+    free(fig);
+    return out;
+}
+
+void rp_figure_axes(rp_figure *fig, int xlog, double x0, double x1, int ylog, double y0,
+                    double y1, int grid, int xnumbers)
+{
+    if (fig)
+        panel_axes(&fig->ld, xlog, x0, x1, ylog, y0, y1, grid, xnumbers);
+}
+
+void rp_figure_labels(rp_figure *fig, const char *x, const char *y, const char *title)
+{
+    text_labels(fig ? &fig->ld : NULL, x, y, title);
+}
+
+void rp_figure_titles(const char *title, const char *subtitle) { titles(title, subtitle); }

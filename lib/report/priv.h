@@ -52,4 +52,49 @@ int rp_stream_check(FILE *fp, lf_error *err);
 /* Common checks of a result handed to a report function. */
 int rp_result_check(const lf_scan_result *r, const char *fn, lf_error *err);
 
+/* ------------------------------------------------ figures (plot.c) */
+
+/* The cmap0 colours every figure is drawn with (plcol0 indices). */
+enum {
+    RP_C_BG = 0,
+    RP_C_FG = 1,    /* axes, text */
+    RP_C_GRID = 2,  /* light grid lines */
+    RP_C_MEAS = 3,  /* measured */
+    RP_C_MODEL = 4, /* model */
+    RP_C_RESID = 5, /* residual */
+    RP_C_CONT = 6,  /* contour lines on the map */
+    RP_C_WHITE = 7,
+    RP_C_BEST = 8,  /* best minimum */
+    RP_C_MARK = 9,  /* other minima */
+    RP_C_ZERO = 10, /* zero line */
+    RP_C_N = 11
+};
+
+/* A figure being drawn: its own PLplot stream on the pngcairo device,
+ * writing into an atomic file.  Opaque; created by rp_figure_begin (which
+ * leaves the new stream current, the page advanced and the colours set)
+ * and freed by rp_figure_end.  Draw with plain PLplot calls in between. */
+typedef struct rp_figure rp_figure;
+
+/* LF_ECANTCREAT when path cannot be created, LF_EINTERNAL when PLplot has
+ * no pngcairo device; *out is NULL then. */
+int rp_figure_begin(rp_figure **out, const char *path, int width, int height, lf_error *err);
+
+/* Ends the stream; when rc == LF_OK checks the PNG and renames it over
+ * path, otherwise removes it.  Returns the final status; frees fig. */
+int rp_figure_end(rp_figure *fig, const char *path, int rc, lf_error *err);
+
+/* Frame, ticks and tick labels of the current viewport/window (world
+ * coordinates log10 of the values on a log axis; ranges are the values),
+ * optional light grid, x tick values only when xnumbers. */
+void rp_figure_axes(rp_figure *fig, int xlog, double x0, double x1, int ylog, double y0,
+                    double y1, int grid, int xnumbers);
+
+/* Axis names placed clear of the tick labels drawn by the last
+ * rp_figure_axes call, and a panel title (any may be NULL). */
+void rp_figure_labels(rp_figure *fig, const char *x, const char *y, const char *title);
+
+/* Page title with a smaller subtitle line under it (either may be NULL). */
+void rp_figure_titles(const char *title, const char *subtitle);
+
 #endif

@@ -19,7 +19,9 @@
 #include <stddef.h>
 #include <stdio.h>
 
+#include "lugrefit/fit.h"
 #include "lugrefit/history.h"
+#include "lugrefit/params.h"
 #include "lugrefit/scan.h"
 #include "lugrefit/status.h"
 
@@ -139,6 +141,154 @@ int lf_plot_surface(const char *path, const lf_scan_result *r,
 int lf_plot_replay(const char *path, const lf_history *h,
                    const double *force_model, const lf_plot_options *opt,
                    lf_error *err);
+
+/* =========================================================== fit reports
+ *
+ * What a fit found, for people and for the record: the Markdown report of
+ * `lugrefit fit --report FIT.md`, the figures of `--plots DIR`, and the
+ * side-by-side table of `lugrefit compare`.  Same conventions as above:
+ * the caller owns every argument (nothing is kept or freed), streams are
+ * not closed, files are written atomically, all values are SI (forces N,
+ * stroke m, velocity m/s, SSR N^2; the report also gives kip where a lab
+ * would expect it).  Histories must have a force channel (LF_EDATA
+ * otherwise); their masks are honoured in every statistic.  The Markdown
+ * report is UTF-8 (σ, N², ×); the compare table and JSON are ASCII.
+ *
+ * The residual surfaces (thesis §4.2–4.5) are computed around the fitted
+ * values with the other parameters held there, the SSR summed over all
+ * the histories of the fit:
+ *   sigma0  ×0.1 … ×10 of the fit, 31 points, log-spaced;
+ *   sigma1  10^-2 … 10^2 × max(sigma1, sigma0 · 1e-4 s), 31 points, log
+ *           (the floor keeps a fitted sigma1 of 0 from collapsing the axis);
+ *   sigma2  0 … 3 × max(sigma2, 0.01 · Fc / max|v|), 31 points, linear;
+ *   Fs × vs Fs ±30 % (linear) × vs ×0.2 … ×5 (log), 25 × 25 points.
+ * Odd point counts put the fitted value itself on every axis (the middle
+ * point; for sigma2 the point 1/3 along, unless its floor applies).  On a 12,000-sample history the
+ * four take a few tens of milliseconds (batched replay).
+ */
+
+/* Options of the Markdown fit report. */
+typedef struct lf_report_fit_options {
+    /* Directory holding the lf_plot_fit PNGs, as a path relative to the
+     * working directory (or absolute); NULL = no figures are linked.  The
+     * links are written relative to the directory of report_path when
+     * that is given (so the report still finds them when both move
+     * together), else as this path verbatim. */
+    const char *figures;
+    const char *report_path; /* where the report is written, or NULL */
+    const char *command;     /* the command line to record, or NULL */
+    const char *title;       /* NULL = "Fit report: MODEL on FILE…" */
+    int width;               /* columns of the text maps/curves (0 = 76; 40..200) */
+    int surfaces;            /* 1 = the residual-surface section (default), 0 = leave out */
+} lf_report_fit_options;
+
+/* Defaults: no figures, no command, default title, width 0, surfaces on.
+ * opt may be NULL (no-op). */
+void lf_report_fit_default_options(lf_report_fit_options *opt);
+
+/* Writes the Markdown report of a fit to fp: title and provenance (tool
+ * version, UTC time, command line); the data (per file: path, samples
+ * and samples counted, duration and sampling rate, sha256, the columns
+ * used, stroke/velocity/force ranges); the method and its timing; the fit
+ * quality (n, SSR, rms in N and kip, rel_rms, the residual standard
+ * deviation, the model-free force-noise estimate of every file
+ * (lf_force_noise_estimate) and rms/noise with a one-sentence reading,
+ * AIC, BIC); the parameter table (value, unit, stderr, 95 % interval,
+ * identifiable, fixed, at bound); the identifiability notes (r->explain,
+ * plain sentences) and warnings; the correlation matrix of the free
+ * parameters (and the pairs with |r| > 0.9 named); and the four residual
+ * surfaces as text curves/maps in ``` blocks, each with its minima table,
+ * where its best grid point lies relative to the fitted value, and a link
+ * to its PNG when opt->figures is set.
+ * r: the fit of h[0..nh-1] (the same histories, in the same order; nh >=
+ * 1).  Ranges in the data table are over the samples that count.  opt
+ * may be NULL (defaults).  LF_EINTERNAL for NULL arguments or a model
+ * without the LuGre base; LF_ECANTCREAT when writing fails; a surface
+ * that cannot be computed is reported in the text instead of failing the
+ * report. */
+int lf_report_fit_markdown(FILE *fp, const lf_fit_result *r,
+                           const lf_history *const *h, size_t nh,
+                           const lf_report_fit_options *opt, lf_error *err);
+
+/* The figures of `fit --plots DIR`, PNG files in dir (created, with its
+ * parents, if missing; LF_ECANTCREAT if that is impossible):
+ *   fit-K-force.png              per data file K = 1..nh: measured and
+ *                                model force against time, the residual
+ *                                against time and the force–stroke loops
+ *                                (lf_plot_replay);
+ *   fit-K-residual-velocity.png  per file: residual against velocity, a
+ *                                scatter with the binned mean and rms of
+ *                                the residual and ±vs marked;
+ *   surface-sigma0.png, surface-sigma1.png, surface-sigma2.png,
+ *   surface-Fs-vs.png            the residual surfaces described above
+ *                                (lf_plot_surface).
+ * Each file is written atomically; existing files of those names are
+ * replaced, others in dir are left alone.  Not thread-safe (PLplot). */
+int lf_plot_fit(const char *dir, const lf_fit_result *r,
+                const lf_history *const *h, size_t nh, lf_error *err);
+
+/* File name (no directory) of figure `which` of lf_plot_fit for data
+ * file k (0-based; ignored for surfaces): which is "force",
+ * "residual-velocity", "sigma0", "sigma1", "sigma2" or "Fs-vs".  Writes
+ * into buf (64 bytes suffice); returns buf, or NULL for an unknown name. */
+const char *lf_plot_fit_name(const char *which, size_t k, char *buf, size_t size);
+
+/* Side-by-side comparison of parameter sets on one history (the
+ * `compare` command).  For every set k (sets[k], shown as names[k]; names
+ * may be NULL or hold NULLs: "set K"), with the set's own model:
+ *   n        samples that count (h's mask);
+ *   rms      sqrt(SSR / n) [N]; rel_rms = rms / rms(measured force);
+ *   aic      n·ln(SSR/n) + 2k,  bic = n·ln(SSR/n) + k·ln(n), where k is the
+ *            number of parameters of the set not marked fixed (lower is
+ *            better; only differences between sets on the same data mean
+ *            anything);
+ *   rms_over_noise  rms / lf_force_noise_estimate(h) (1 = at the noise
+ *            floor; null when the noise cannot be estimated);
+ *   regimes  rms per velocity regime, each with its n.  The regimes come
+ *            from the velocity alone, so they are the same for every set:
+ *            "sticking"   |v| < 2 % of max|v| (over the counted samples),
+ *            "sliding +"  v ≥ that threshold, "sliding -" v ≤ −threshold
+ *            — these three partition the counted samples — and
+ *            "near reversal", an overlay on those three: the samples
+ *            within 3 samples of a sign change of v — for a change
+ *            between sample j (the last of one sign) and sample i (the
+ *            first of the other; exact zeros between them included), the
+ *            samples j−2 … i+2.  A regime with n = 0 has rms NaN.
+ * json == 0: a text table, the sets as columns, the best value in each
+ * row marked '*'.  json != 0: one line plus a newline,
+ *   {"data": PATH, "n": N, "noise_estimate": S,
+ *    "sets": [{"name": .., "model": .., "k": K, "n": .., "ssr": .., "rms": ..,
+ *              "rel_rms": .., "aic": .., "bic": .., "rms_over_noise": ..,
+ *              "regimes": [{"name": "sticking", "n": .., "rms": ..}, ..]}, ..]}
+ * (non-finite numbers as null; PATH is h->source, null when absent).
+ * LF_EDATA when a set cannot be replayed on h (the message names it),
+ * LF_EINTERNAL for NULL arguments or nsets == 0, LF_ECANTCREAT when
+ * writing fails. */
+int lf_report_compare(FILE *fp, const lf_history *h,
+                      const lf_paramset *const *sets, const char *const *names,
+                      size_t nsets, int json, lf_error *err);
+
+/* The numbers behind lf_report_compare, for one set (regimes in the order
+ * above: sticking, sliding +, sliding -, near reversal).  Filled by
+ * lf_report_compare_stats. */
+#define LF_REPORT_NREGIMES 4
+typedef struct lf_compare_stats {
+    size_t n;              /* samples that count */
+    size_t k;              /* parameters not marked fixed */
+    double ssr;            /* [N²] */
+    double rms, rel_rms;   /* [N], [-] */
+    double aic, bic;       /* as defined above */
+    double noise;          /* lf_force_noise_estimate(h) [N], NaN if unknown */
+    double rms_over_noise; /* NaN when noise is unknown */
+    const char *regime_name[LF_REPORT_NREGIMES]; /* static strings */
+    size_t regime_n[LF_REPORT_NREGIMES];
+    double regime_rms[LF_REPORT_NREGIMES];       /* [N], NaN when n = 0 */
+} lf_compare_stats;
+
+/* Computes the statistics of one parameter set on h (as described for
+ * lf_report_compare).  Errors as there. */
+int lf_report_compare_stats(const lf_history *h, const lf_paramset *set,
+                            lf_compare_stats *st, lf_error *err);
 
 #ifdef __cplusplus
 }
