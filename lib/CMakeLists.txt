@@ -17,7 +17,7 @@ target_link_libraries(lugrefit PRIVATE
   $<BUILD_INTERFACE:lugrefit_libcsv>
   PkgConfig::GSL PkgConfig::JANSSON PkgConfig::NLOPT PkgConfig::PLPLOT
   OpenMP::OpenMP_C Ceres::ceres)
-target_link_libraries(lugrefit PUBLIC ${LIBM})
+target_link_libraries(lugrefit PUBLIC ${LIBM} ${CMAKE_DL_LIBS})
 
 install(TARGETS lugrefit EXPORT lugrefitTargets
         LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
@@ -27,5 +27,5 @@ install(DIRECTORY include/lugrefit DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 
 # The replay kernel is the hot loop: let the compiler vectorise its
 # preparation pass (it is written branch-free for that).
-set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/replay/kernel.c
+set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/replay/kernel.c ${CMAKE_CURRENT_SOURCE_DIR}/replay/generic.c
   PROPERTIES COMPILE_OPTIONS "-O3;-fno-math-errno;-fno-trapping-math")

@@ -458,13 +458,6 @@ int cmd_synth(int argc, char **argv)
         rc = err.status;
         goto fail;
     }
-    if (m->n_effects) {
-        rc = lf_error_set(&err, LF_EUSAGE,
-                          "synth: model '%s': only the plain 'lugre' model can be synthesised so "
-                          "far (give --model lugre to use the base parameters of %s)",
-                          m->name, params_path);
-        goto fail;
-    }
     ps_truth = lf_paramset_alloc(m, &err);
     if (!ps_truth) {
         rc = err.status;

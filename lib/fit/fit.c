@@ -59,6 +59,7 @@ typedef struct fitctx {
     double scale[MAXP];  /* θ per unit of u for linear variables */
     double theta[MAXP];  /* full parameter vector (fixed values kept) */
     double *F, *dF;      /* scratch: nmax, nmax × np */
+    double *rp, *rm;     /* scratch for finite differences: n each (effects only) */
     size_t evals, jevals;
 } fitctx;
 
@@ -83,9 +84,76 @@ static double dtheta_du(const fitctx *c, size_t k, const double *th)
     return c->logp[k] ? th[c->idx[k]] : c->scale[k];
 }
 
+static int eval_cb(void *ctx, const double *u, double *r, double *J);
+
+/* Residuals only, into r (all files). 0 ok, 1 unusable point. */
+static int residuals_at(fitctx *c, const double *u, double *r)
+{
+    double th[MAXP];
+    size_t f, i, row = 0;
+    u_to_theta(c, u, th);
+    if (lf_model_check(c->m, th, NULL) != LF_OK)
+        return 1;
+    for (f = 0; f < c->nh; f++) {
+        const lf_history *h = c->h[f];
+        if (lf_replay(c->m, th, h, c->F, NULL, NULL) != LF_OK)
+            return 1;
+        for (i = 0; i < h->n; i++) {
+            if (h->mask && !h->mask[i])
+                continue;
+            r[row] = h->f[i] - c->F[i];
+            if (!isfinite(r[row]))
+                return 1;
+            row++;
+        }
+    }
+    return 0;
+}
+
+/* A model with effects: central differences in u (the analytic
+ * sensitivities cover the base model only). */
+static int eval_fd(fitctx *c, const double *u, double *r, double *J)
+{
+    double up[MAXP];
+    size_t k, i;
+    if (r && residuals_at(c, u, r) != 0)
+        return 1;
+    if (J) {
+        if (!c->rp || !c->rm)
+            return -1;
+        memcpy(up, u, c->nfree * sizeof *up);
+        for (k = 0; k < c->nfree; k++) {
+            double d = 1e-6 * fmax(1.0, fabs(u[k]));
+            up[k] = u[k] + d;
+            if (residuals_at(c, up, c->rp) != 0) {
+                /* one-sided at a domain edge */
+                up[k] = u[k];
+                if (residuals_at(c, up, c->rp) != 0)
+                    return 1;
+                d *= 0.5;
+            }
+            up[k] = u[k] - d;
+            if (residuals_at(c, up, c->rm) != 0) {
+                up[k] = u[k];
+                if (residuals_at(c, up, c->rm) != 0)
+                    return 1;
+                d *= 0.5;
+            }
+            up[k] = u[k];
+            for (i = 0; i < c->n; i++)
+                J[i * c->nfree + k] = (c->rp[i] - c->rm[i]) / (2.0 * d);
+        }
+        c->jevals++;
+    }
+    c->evals++;
+    return 0;
+}
+
 static int eval_cb(void *ctx, const double *u, double *r, double *J)
 {
     fitctx *c = ctx;
+    if (c->m->n_effects)
+        return eval_fd(c, u, r, J);
     double th[MAXP], d[MAXP];
     size_t f, i, k, row = 0;
     u_to_theta(c, u, th);
@@ -629,11 +697,24 @@ static int setup(fitctx *c, const lf_model *m, const lf_history *const *h, size_
             break;
         case LF_P_SIGMA1:
         case LF_P_SIGMA2:
-        default:
             sc = ds->fc0 / ds->vmax;
             dlo = 0.0;
             dhi = INFINITY;
             break;
+        default: {
+            /* an effect's parameter: its own bounds; a scale from the data
+             * for forces, else from its typical value */
+            const lf_param_info *pi = &m->param[j];
+            dlo = pi->lo;
+            dhi = pi->hi;
+            if (strcmp(pi->unit, "N") == 0)
+                sc = 0.01 * ds->fc0;
+            else if (pi->typical != pi->null_value)
+                sc = fabs(pi->typical - pi->null_value);
+            else
+                sc = 1.0;
+            break;
+        }
         }
         if (!isnan(opt->lo[j]))
             dlo = opt->lo[j];
@@ -659,6 +740,12 @@ static int setup(fitctx *c, const lf_model *m, const lf_history *const *h, size_
     c->nfree = k;
     c->F = malloc(c->nmax * sizeof(double));
     c->dF = malloc(c->nmax * c->np * sizeof(double));
+    if (m->n_effects) {
+        c->rp = malloc(c->n * sizeof(double));
+        c->rm = malloc(c->n * sizeof(double));
+        if (!c->rp || !c->rm)
+            return lf_error_set(err, LF_EINTERNAL, "out of memory");
+    }
     if (!c->F || !c->dF)
         return lf_error_set(err, LF_EINTERNAL, "out of memory");
     return LF_OK;
@@ -700,8 +787,6 @@ int lf_fit(const lf_model *m, const lf_history *const *h, size_t nh, const lf_fi
         opt = *opt_in;
     else
         lf_fit_default_options(&opt);
-    if (m->n_effects)
-        return lf_error_set(err, LF_EUSAGE, "fitting model '%s' is not available yet", m->name);
     for (f = 0; f < nh; f++) {
         size_t i;
         if (!h[f] || !h[f]->f || h[f]->n < 3)
@@ -800,14 +885,28 @@ int lf_fit(const lf_model *m, const lf_history *const *h, size_t nh, const lf_fi
         } else {
             nch = 1;
         }
+        /* An effect whose null value is a flat spot of the SSR (a lag of 0,
+         * a fade at infinity) is also started from its typical value, from
+         * the best point found. */
+        size_t extra = 0, e;
+        for (e = LF_P_NBASE; e < m->np; e++)
+            if (!opt.fixed[e] && m->param[e].typical != m->param[e].null_value)
+                extra = 1;
         /* The best start runs to convergence; the others get a short
          * budget and are continued only if they overtake it. */
-        for (g = 0; g < nch; g++) {
+        for (g = 0; g < nch + extra; g++) {
             double u[MAXP];
             lf_lsq_problem pb = {c.n, c.nfree, lo, hi, eval_cb, &c};
             lf_lsq_options o2 = lopt;
             lf_error e2;
-            if (use_grid)
+            if (g == nch) {
+                if (!any_ok)
+                    break;
+                u_to_theta(&c, ubest, th);
+                for (e = LF_P_NBASE; e < m->np; e++)
+                    if (m->param[e].typical != m->param[e].null_value)
+                        th[e] = m->param[e].typical;
+            } else if (use_grid)
                 memcpy(th, grid[chosen[g]].th, m->np * sizeof(double));
             else
                 memcpy(th, c.theta, m->np * sizeof(double));
@@ -907,12 +1006,16 @@ int lf_fit(const lf_model *m, const lf_history *const *h, size_t nh, const lf_fi
     free(grid);
     free(c.F);
     free(c.dF);
+    free(c.rp);
+    free(c.rm);
     *out = res;
     return LF_OK;
 fail:
     free(grid);
     free(c.F);
     free(c.dF);
+    free(c.rp);
+    free(c.rm);
     lf_fit_result_free(res);
     return rc ? rc : LF_EINTERNAL;
 }

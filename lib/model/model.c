@@ -1,4 +1,4 @@
-/* lugrefit — model descriptions (the LuGre base; effects register here). */
+/* lugrefit — model descriptions: the LuGre base and its effects. */
 #include "lugrefit/model.h"
 
 #include <ctype.h>
@@ -6,19 +6,19 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "lugrefit/effect.h"
+#include "model/registry_priv.h"
+
 static const lf_param_info lugre_base[LF_P_NBASE] = {
-    {"sigma0", "N/m", 0.0, INFINITY, 0.0, 1e8, 1,
-     "bristle (pre-sliding) stiffness"},
-    {"sigma1", "N.s/m", 0.0, INFINITY, 0.0, 1e5, 0,
-     "bristle micro-damping"},
-    {"sigma2", "N.s/m", 0.0, INFINITY, 0.0, 1e4, 0,
-     "viscous friction coefficient"},
+    {"sigma0", "N/m", 0.0, INFINITY, 0.0, 1e8, 1, "bristle (pre-sliding) stiffness"},
+    {"sigma1", "N.s/m", 0.0, INFINITY, 0.0, 1e5, 0, "bristle micro-damping"},
+    {"sigma2", "N.s/m", 0.0, INFINITY, 0.0, 1e4, 0, "viscous friction coefficient"},
     {"Fc", "N", 0.0, INFINITY, 0.0, 1e4, 1, "Coulomb friction level"},
     {"Fs", "N", 0.0, INFINITY, 0.0, 1.2e4, 1, "static (stiction) friction level"},
     {"vs", "m/s", 0.0, INFINITY, 0.0, 1e-3, 1, "Stribeck velocity"},
 };
 
-static int streq_ci(const char *a, const char *b, size_t n)
+static int span_eq_ci(const char *a, size_t n, const char *b)
 {
     size_t i;
     for (i = 0; i < n; i++)
@@ -27,35 +27,9 @@ static int streq_ci(const char *a, const char *b, size_t n)
     return b[n] == '\0';
 }
 
-lf_model *lf_model_alloc(const char *spec, lf_error *err)
+static lf_model *base_model(lf_error *err)
 {
-    lf_model *m;
-    const char *s = spec && *spec ? spec : "lugre";
-    const char *plus;
-    size_t len;
-
-    while (isspace((unsigned char)*s))
-        s++;
-    plus = strchr(s, '+');
-    len = plus ? (size_t)(plus - s) : strlen(s);
-    while (len && isspace((unsigned char)s[len - 1]))
-        len--;
-    if (!streq_ci(s, "lugre", len)) {
-        lf_error_set(err, LF_EUSAGE,
-                     "unknown model '%s': a model is 'lugre' or 'lugre+EFFECT[+EFFECT...]'",
-                     spec);
-        return NULL;
-    }
-    if (plus) {
-        const char *e = plus + 1;
-        size_t el = strcspn(e, "+");
-        lf_error_set(err, LF_EUSAGE,
-                     "model '%s': effect '%.*s' is not available in this build of lugrefit "
-                     "(`lugrefit effects` lists the effects it has)",
-                     spec, (int)el, e);
-        return NULL;
-    }
-    m = calloc(1, sizeof *m);
+    lf_model *m = calloc(1, sizeof *m);
     if (!m) {
         lf_error_set(err, LF_EINTERNAL, "out of memory");
         return NULL;
@@ -64,6 +38,110 @@ lf_model *lf_model_alloc(const char *spec, lf_error *err)
     m->np = LF_P_NBASE;
     memcpy(m->param, lugre_base, sizeof lugre_base);
     return m;
+}
+
+lf_model *lf_model_extend(const lf_model *m, const lf_effect_type *e, lf_error *err)
+{
+    lf_model *c;
+    size_t k, j;
+    if (!m || !e) {
+        lf_error_set(err, LF_EINTERNAL, "lf_model_extend: NULL argument");
+        return NULL;
+    }
+    for (k = 0; k < m->n_effects; k++)
+        if (strcmp(m->effect[k], e->name) == 0) {
+            lf_error_set(err, LF_EUSAGE, "model '%s' already has effect '%s'", m->name, e->name);
+            return NULL;
+        }
+    if (m->n_effects >= LF_MODEL_MAX_EFFECTS || m->np + e->np > LF_MODEL_MAX_PARAMS ||
+        strlen(m->name) + strlen(e->name) + 2 > sizeof m->name) {
+        lf_error_set(err, LF_EUSAGE, "model '%s+%s' has too many effects or parameters", m->name,
+                     e->name);
+        return NULL;
+    }
+    for (j = 0; j < e->np; j++)
+        if (lf_model_index(m, e->param[j].name) >= 0) {
+            lf_error_set(err, LF_EUSAGE,
+                         "effect '%s' has a parameter '%s', which model '%s' already has",
+                         e->name, e->param[j].name, m->name);
+            return NULL;
+        }
+    c = lf_model_copy(m, err);
+    if (!c)
+        return NULL;
+    strcat(c->name, "+");
+    strcat(c->name, e->name);
+    c->effect[c->n_effects] = e->name;
+    c->etype[c->n_effects] = e;
+    c->eoffset[c->n_effects] = c->np;
+    c->n_effects++;
+    memcpy(c->param + c->np, e->param, e->np * sizeof *e->param);
+    c->np += e->np;
+    return c;
+}
+
+lf_model *lf_model_alloc_with(const lf_registry *reg, const char *spec, lf_error *err)
+{
+    const char *s = spec && *spec ? spec : "lugre", *p;
+    size_t len;
+    lf_model *m;
+
+    while (isspace((unsigned char)*s))
+        s++;
+    len = strcspn(s, "+");
+    while (len && isspace((unsigned char)s[len - 1]))
+        len--;
+    if (!span_eq_ci(s, len, "lugre")) {
+        lf_error_set(err, LF_EUSAGE,
+                     "unknown model '%s': a model is 'lugre' or 'lugre+EFFECT[+EFFECT...]' "
+                     "(`lugrefit effects` lists the effects)",
+                     spec);
+        return NULL;
+    }
+    if (!(m = base_model(err)))
+        return NULL;
+    p = s + strcspn(s, "+");
+    while (*p == '+') {
+        char name[64];
+        size_t n;
+        const lf_effect_type *e;
+        lf_model *next;
+        p++;
+        while (isspace((unsigned char)*p))
+            p++;
+        n = strcspn(p, "+");
+        while (n && isspace((unsigned char)p[n - 1]))
+            n--;
+        if (n == 0 || n >= sizeof name) {
+            lf_error_set(err, LF_EUSAGE, "model '%s': an empty or over-long effect name", spec);
+            goto fail;
+        }
+        memcpy(name, p, n);
+        name[n] = '\0';
+        e = reg ? lf_registry_find(reg, name) : lf_builtin_effect_find(name);
+        if (!e) {
+            char list[512];
+            lf_registry_names(reg, list, sizeof list);
+            lf_error_set(err, LF_EUSAGE, "model '%s': unknown effect '%s' (known: %s)", spec, name,
+                         list);
+            goto fail;
+        }
+        next = lf_model_extend(m, e, err);
+        if (!next)
+            goto fail;
+        lf_model_free(m);
+        m = next;
+        p += strcspn(p, "+");
+    }
+    return m;
+fail:
+    lf_model_free(m);
+    return NULL;
+}
+
+lf_model *lf_model_alloc(const char *spec, lf_error *err)
+{
+    return lf_model_alloc_with(NULL, spec, err);
 }
 
 lf_model *lf_model_copy(const lf_model *m, lf_error *err)
@@ -97,12 +175,12 @@ void lf_model_typical(const lf_model *m, double *p)
 {
     size_t i;
     for (i = 0; i < m->np; i++)
-        p[i] = m->param[i].typical;
+        p[i] = i < LF_P_NBASE ? m->param[i].typical : m->param[i].null_value;
 }
 
 int lf_model_check(const lf_model *m, const double *p, lf_error *err)
 {
-    size_t i;
+    size_t i, k;
     for (i = 0; i < m->np; i++) {
         const lf_param_info *pi = &m->param[i];
         if (!isfinite(p[i]))
@@ -113,6 +191,12 @@ int lf_model_check(const lf_model *m, const double *p, lf_error *err)
         if (p[i] < pi->lo || p[i] > pi->hi)
             return lf_error_set(err, LF_EDATA, "parameter %s = %g %s is outside [%g, %g]",
                                 pi->name, p[i], pi->unit, pi->lo, pi->hi);
+    }
+    for (k = 0; k < m->n_effects; k++) {
+        const lf_effect_type *e = m->etype[k];
+        int rc;
+        if (e && e->check && (rc = e->check(p + m->eoffset[k], err)) != LF_OK)
+            return rc;
     }
     return LF_OK;
 }

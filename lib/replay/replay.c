@@ -4,6 +4,7 @@
 #include <math.h>
 #include <stdlib.h>
 
+#include "replay/generic.h"
 #include "replay/kernel.h"
 
 int lf_replay(const lf_model *m, const double *p, const lf_history *h,
@@ -16,10 +17,28 @@ int lf_replay(const lf_model *m, const double *p, const lf_history *h,
         return lf_error_set(err, LF_EDATA, "empty history");
     if ((rc = lf_model_check(m, p, err)) != LF_OK)
         return rc;
-    lf_kernel_replay(p, h->t, h->v, h->n, force, z);
+    if (m->n_effects)
+        lf_replay_effects(m, p, h, force, z);
+    else
+        lf_kernel_replay(p, h->t, h->v, h->n, force, z);
     if (!isfinite(force[h->n - 1]))
         return lf_error_set(err, LF_EINTERNAL, "the replay produced a non-finite force");
     return LF_OK;
+}
+
+/* SSR of a model with effects (allocates the force series); NaN on failure */
+static double effects_ssr(const lf_model *m, const double *p, const lf_history *h)
+{
+    double *F = malloc(h->n * sizeof *F), s = 0.0;
+    size_t i;
+    if (!F)
+        return NAN;
+    lf_replay_effects(m, p, h, F, NULL);
+    for (i = 0; i < h->n; i++)
+        if (!h->mask || h->mask[i])
+            s += (h->f[i] - F[i]) * (h->f[i] - F[i]);
+    free(F);
+    return s;
 }
 
 int lf_replay_ssr(const lf_model *m, const double *p, const lf_history *h,
@@ -33,7 +52,7 @@ int lf_replay_ssr(const lf_model *m, const double *p, const lf_history *h,
         return lf_error_set(err, LF_EDATA, "the history has no measured force");
     if ((rc = lf_model_check(m, p, err)) != LF_OK)
         return rc;
-    s = lf_kernel_ssr(p, h->t, h->v, h->f, h->mask, h->n);
+    s = m->n_effects ? effects_ssr(m, p, h) : lf_kernel_ssr(p, h->t, h->v, h->f, h->mask, h->n);
     if (!isfinite(s))
         return lf_error_set(err, LF_EINTERNAL, "the sum of squared residuals is not finite");
     *ssr = s;
@@ -56,7 +75,8 @@ int lf_replay_ssr_batch(const lf_model *m, const double *P, size_t nsets,
         if (lf_model_check(m, p, NULL) != LF_OK)
             ssr[k] = NAN;
         else
-            ssr[k] = lf_kernel_ssr(p, h->t, h->v, h->f, h->mask, h->n);
+            ssr[k] = m->n_effects ? effects_ssr(m, p, h)
+                                  : lf_kernel_ssr(p, h->t, h->v, h->f, h->mask, h->n);
     }
     return LF_OK;
 }

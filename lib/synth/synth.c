@@ -522,11 +522,6 @@ static int check_model(const lf_model *m, const double *p, lf_error *err)
 {
     if (!m || !p)
         return lf_error_set(err, LF_EINTERNAL, "synth: NULL model or parameters");
-    if (m->n_effects != 0)
-        return lf_error_set(err, LF_EUSAGE,
-                            "synth: model '%s': only the plain 'lugre' model can be synthesised "
-                            "so far",
-                            m->name);
     return lf_model_check(m, p, err);
 }
 

@@ -37,17 +37,24 @@ typedef struct lf_param_info {
     const char *meaning;/* one-line description; static */
 } lf_param_info;
 
+struct lf_effect_type;
+
 typedef struct lf_model {
     char name[256];                        /* canonical spelling */
     size_t np;                             /* number of parameters */
     lf_param_info param[LF_MODEL_MAX_PARAMS];
     size_t n_effects;                      /* 0 for plain "lugre" */
-    const char *effect[LF_MODEL_MAX_EFFECTS]; /* effect names; static */
+    const char *effect[LF_MODEL_MAX_EFFECTS]; /* effect names; owned by the types */
+    /* the effect types (owned by their registry, which must outlive the
+     * model) and the index of each effect's first parameter in p[] */
+    const struct lf_effect_type *etype[LF_MODEL_MAX_EFFECTS];
+    size_t eoffset[LF_MODEL_MAX_EFFECTS];
 } lf_model;
 
-/* Parses a model string and returns a new description (free with
- * lf_model_free).  NULL or "" means "lugre".  Unknown effects give
- * LF_EUSAGE with the list of known ones. */
+/* Parses a model string against the built-in effect catalogue and returns a
+ * new description (free with lf_model_free).  NULL or "" means "lugre".
+ * Unknown effects give LF_EUSAGE with the list of known ones.  Effects from
+ * plugins: lf_model_alloc_with (effect.h). */
 lf_model *lf_model_alloc(const char *spec, lf_error *err);
 
 /* Deep copy; NULL on allocation failure. */
@@ -63,8 +70,7 @@ int lf_model_index(const lf_model *m, const char *name);
 void lf_model_typical(const lf_model *m, double *p);
 
 /* Checks p against the bounds and for finiteness; LF_EDATA names the first
- * offending parameter.  Also checks Fs >= Fc > 0 style consistency where the
- * model requires it (vs > 0, Fc > 0, Fs > 0). */
+ * offending parameter.  Also runs each effect's own check. */
 int lf_model_check(const lf_model *m, const double *p, lf_error *err);
 
 /* The LuGre Stribeck curve g(v) [N] for base parameters p (SI). */

@@ -1,0 +1,154 @@
+/* lugrefit — the effect interface: physical effects added to the LuGre base.
+ *
+ * An effect is a type object (GSL style): a parameter table, a number of
+ * extra states, and optional hooks called at fixed places of every replay
+ * step.  The built-in catalogue and a user's plugin (a shared object loaded
+ * with --plugin FILE.so) implement the same interface; nothing else in the
+ * toolkit needs to change to add one.
+ *
+ * One replay step over the interval (t[i-1], t[i]] of length h:
+ *
+ *   1. in = {t, h, x (stroke at t), v (Δx/h), a (acceleration), volt}
+ *   2. kinematics: effects that change the motion the friction element sees
+ *      (e.g. backlash) rewrite in.x_elem / in.v_elem;
+ *   3. level: effects start from the base parameters in `lvl` and change
+ *      the friction element's effective parameters for this interval
+ *      (Fc, Fs, vs, the Stribeck exponent, σ0, σ1, the velocity the Stribeck
+ *      curve sees);
+ *   4. the bristle state z advances by the exact zero-order-hold update with
+ *      those effective parameters (held constant over the interval);
+ *   5. viscous: an effect may replace σ2·v (lvl.viscous is preset to σ2·v);
+ *   6. output: effects add force terms that are not friction (offset, spring,
+ *      inertia) to the measured-force prediction;
+ *   7. update: effects advance their slow states (thermal energy, lagged
+ *      velocity) with the step's friction force and power, using stable
+ *      exact-exponential updates;
+ *   8. after the whole record: post may transform the force series (e.g. a
+ *      sensor delay shifts it in time).
+ *
+ * Every hook is optional (NULL = not used).  Hooks must be pure functions of
+ * their arguments and the effect's own state (no globals, no I/O, no
+ * printing) and must not fail: a parameter set they cannot use is rejected
+ * earlier by `check`.  All quantities are SI.
+ */
+#ifndef LUGREFIT_EFFECT_H
+#define LUGREFIT_EFFECT_H
+
+#include <stddef.h>
+
+#include "lugrefit/model.h"
+#include "lugrefit/status.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#define LF_EFFECT_ABI 1           /* bumped when this interface changes */
+#define LF_EFFECT_MAX_STATES 4
+
+/* What the effects see of one interval. */
+typedef struct lf_step_input {
+    double t;       /* [s] end of the interval */
+    double h;       /* [s] interval length (> 0) */
+    double x;       /* [m] measured stroke at t */
+    double v;       /* [m/s] stroke velocity over the interval */
+    double a;       /* [m/s²] acceleration at t (central difference of v) */
+    double volt;    /* [V] command voltage at t, NaN when the data have none */
+    double x_elem;  /* [m] the friction element's displacement (= x unless an
+                       effect such as backlash changes it) */
+    double v_elem;  /* [m/s] its velocity over the interval (= v by default) */
+    double t0;      /* [s] time of the first sample (for "early/late") */
+} lf_step_input;
+
+/* The friction element's effective parameters for one interval. */
+typedef struct lf_step_level {
+    double sigma0;   /* [N/m] */
+    double sigma1;   /* [N·s/m] */
+    double Fc, Fs;   /* [N] levels for this interval's sliding direction */
+    double vs;       /* [m/s] */
+    double delta;    /* Stribeck exponent (2 in the base model) */
+    double v_strib;  /* [m/s] the velocity the Stribeck curve is evaluated at
+                        (= v_elem unless e.g. frictional lag changes it) */
+    double viscous;  /* [N] the viscous force (preset to σ2·v_elem) */
+} lf_step_level;
+
+/* What the update hook learns of the step. */
+typedef struct lf_step_output {
+    double friction; /* [N] σ0·z + σ1·dz/dt + viscous: the friction element's force */
+    double z;        /* [m] bristle deflection at t */
+    double power;    /* [W] friction·v_elem, the power dissipated */
+} lf_step_output;
+
+typedef struct lf_effect_type {
+    int abi;                    /* LF_EFFECT_ABI */
+    const char *name;           /* e.g. "thermal"; used in model strings */
+    const char *summary;        /* one line: the physical meaning */
+    const char *equations;      /* a few lines of text: the equations */
+    const char *explanation;    /* a sentence of physics for `diagnose`, e.g.
+                                   "friction falls as the device heats: the
+                                   residual grows with dissipated energy" */
+    size_t np;                  /* number of parameters */
+    const lf_param_info *param; /* [np] name, unit, bounds, null value, typical */
+    size_t nstate;              /* extra states (<= LF_EFFECT_MAX_STATES) */
+
+    /* Optional: reject a parameter vector (p: this effect's np values) with
+     * a message; return LF_OK or LF_EDATA. */
+    int (*check)(const double *p, lf_error *err);
+    /* Optional: initial states from the first sample. */
+    void (*init)(const double *p, double *state, const lf_step_input *first);
+    /* Optional hooks of a step (see the header comment). */
+    void (*kinematics)(const double *p, double *state, lf_step_input *in);
+    void (*level)(const double *p, const double *state, const lf_step_input *in,
+                  lf_step_level *lvl);
+    void (*viscous)(const double *p, const lf_step_input *in, lf_step_level *lvl);
+    double (*output)(const double *p, const double *state, const lf_step_input *in);
+    void (*update)(const double *p, double *state, const lf_step_input *in,
+                   const lf_step_output *out);
+    /* Optional: transform the whole force series in place (t: n times). */
+    void (*post)(const double *p, const double *t, double *force, size_t n);
+} lf_effect_type;
+
+/* ---- registries ------------------------------------------------------- */
+
+/* A set of known effects: the built-in catalogue plus loaded plugins.
+ * Models are parsed against a registry.  No global state: each program
+ * makes its own. */
+typedef struct lf_registry lf_registry;
+
+/* A registry with the built-in catalogue.  NULL on allocation failure. */
+lf_registry *lf_registry_alloc(lf_error *err);
+
+/* Frees the registry and unloads its plugins.  Models made from it must be
+ * freed first (they point at its effect types).  NULL is a no-op. */
+void lf_registry_free(lf_registry *reg);
+
+/* Adds an effect type (not copied: it must outlive the registry).
+ * LF_EUSAGE if the name is taken or invalid, the ABI differs, or the
+ * parameter table is inconsistent (null value outside the bounds, ...). */
+int lf_registry_add(lf_registry *reg, const lf_effect_type *type, lf_error *err);
+
+/* Loads a plugin: dlopen(path) and calls its exported function
+ *     int lugrefit_plugin_register(lf_registry *reg, lf_error *err);
+ * which adds its effects with lf_registry_add.  LF_ENOINPUT if the file
+ * cannot be loaded, LF_EUSAGE if the symbol is missing or it fails. */
+int lf_registry_load_plugin(lf_registry *reg, const char *path, lf_error *err);
+
+/* Number of effects and effect i (NULL past the end), in catalogue order. */
+size_t lf_registry_count(const lf_registry *reg);
+const lf_effect_type *lf_registry_get(const lf_registry *reg, size_t i);
+
+/* By name, or NULL. */
+const lf_effect_type *lf_registry_find(const lf_registry *reg, const char *name);
+
+/* Parses "lugre[+EFFECT...]" against reg (NULL = the built-in catalogue
+ * only) — see lf_model_alloc. */
+lf_model *lf_model_alloc_with(const lf_registry *reg, const char *spec, lf_error *err);
+
+/* The model with one more effect appended (a new model; m is unchanged).
+ * LF_EUSAGE if m already has it. */
+lf_model *lf_model_extend(const lf_model *m, const lf_effect_type *e, lf_error *err);
+
+#ifdef __cplusplus
+}
+#endif
+#endif

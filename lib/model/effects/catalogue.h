@@ -1,0 +1,18 @@
+/* lugrefit — private: the built-in effects catalogue, in the order of the
+ * SPEC §3 table.  Each effect is one file in lib/model/effects/ defining
+ * `const lf_effect_type lf_effect_<id>`; add it here to register it. */
+#ifndef LF_EFFECTS_CATALOGUE_H
+#define LF_EFFECTS_CATALOGUE_H
+
+#include "lugrefit/effect.h"
+
+#define LF_EFFECT_CATALOGUE(X) \
+    X(asymmetry)               \
+    X(thermal)                 \
+    X(offset)
+
+#define LF_EFFECT_DECLARE_(id) extern const lf_effect_type lf_effect_##id;
+LF_EFFECT_CATALOGUE(LF_EFFECT_DECLARE_)
+#undef LF_EFFECT_DECLARE_
+
+#endif
