@@ -106,7 +106,7 @@ int cmd_compare(int argc, char **argv)
         return tool_usage_error("compare", "no parameter set given (--params P.json, once per "
                                            "set)");
     for (k = 0; k < nsets; k++)
-        if (!(sets[k] = lf_paramset_read(files[k], &err))) {
+        if (!(sets[k] = tool_params_read(files[k], &err))) {
             rc = tool_fail(&err);
             goto done;
         }

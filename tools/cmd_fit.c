@@ -312,7 +312,7 @@ int cmd_fit(int argc, char **argv)
     }
     if (!nfiles)
         return tool_usage_error("fit", "no data file given");
-    if (!(m = lf_model_alloc(model, &err))) {
+    if (!(m = tool_model_alloc(model, &err))) {
         rc = tool_fail(&err);
         goto done;
     }
@@ -323,7 +323,7 @@ int cmd_fit(int argc, char **argv)
         if ((rc = parse_bounds(m, bounds[f], &opt)) != 0)
             goto done;
     if (start) {
-        if (!(ps0 = lf_paramset_read(start, &err))) {
+        if (!(ps0 = tool_params_read(start, &err))) {
             rc = tool_fail(&err);
             goto done;
         }

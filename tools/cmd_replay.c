@@ -104,7 +104,7 @@ int cmd_replay(int argc, char **argv)
     if (!params)
         return tool_usage_error("replay", "--params P.json is required");
 
-    ps = lf_paramset_read(params, &err);
+    ps = tool_params_read(params, &err);
     if (!ps)
         return tool_fail(&err);
     if ((rc = tool_load_history(data, &df, 1, &h, &err)) != LF_OK)

@@ -185,7 +185,7 @@ int cmd_surface(int argc, char **argv)
     if (scale_s && lf_report_scale_parse(scale_s, &scale, &err) != LF_OK)
         return tool_usage_error("surface", "--%s", err.msg);
 
-    ps = lf_paramset_read(params, &err);
+    ps = tool_params_read(params, &err);
     if (!ps) {
         rc = tool_fail(&err);
         goto done;

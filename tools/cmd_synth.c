@@ -448,12 +448,12 @@ int cmd_synth(int argc, char **argv)
     df.units = units_spec;
 
     /* the truth */
-    ps_in = lf_paramset_read(params_path, &err);
+    ps_in = tool_params_read(params_path, &err);
     if (!ps_in) {
         rc = err.status;
         goto fail;
     }
-    m = lf_model_alloc(model_spec ? model_spec : ps_in->model->name, &err);
+    m = tool_model_alloc(model_spec ? model_spec : ps_in->model->name, &err);
     if (!m) {
         rc = err.status;
         goto fail;

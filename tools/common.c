@@ -8,6 +8,7 @@
 #include <time.h>
 #include <unistd.h>
 
+#include "lugrefit/effect.h"
 #include "lugrefit/units.h"
 
 int tool_fail(const lf_error *err)
@@ -241,4 +242,55 @@ void tool_progress_end(tool_progress *p)
         fputc('\n', stderr);
         p->drawn = 0;
     }
+}
+
+/* The tools' one registry (tools may keep process state; the library not). */
+static lf_registry *the_registry;
+
+lf_registry *tool_registry(void) { return the_registry; }
+
+int tool_registry_init(int *argc, char **argv)
+{
+    lf_error err = {0};
+    int i, j = 1;
+    the_registry = lf_registry_alloc(&err);
+    if (!the_registry)
+        return tool_fail(&err);
+    for (i = 1; i < *argc; i++) {
+        const char *path = NULL;
+        if (strcmp(argv[i], "--plugin") == 0) {
+            if (i + 1 >= *argc) {
+                fprintf(stderr, "lugrefit: --plugin needs a file (a shared object, FILE.so)\n");
+                return LF_EUSAGE;
+            }
+            path = argv[++i];
+        } else if (strncmp(argv[i], "--plugin=", 9) == 0) {
+            path = argv[i] + 9;
+        }
+        if (path) {
+            if (lf_registry_load_plugin(the_registry, path, &err) != LF_OK)
+                return tool_fail(&err);
+            continue;
+        }
+        argv[j++] = argv[i];
+    }
+    argv[j] = NULL;
+    *argc = j;
+    return LF_OK;
+}
+
+void tool_registry_free(void)
+{
+    lf_registry_free(the_registry);
+    the_registry = NULL;
+}
+
+lf_model *tool_model_alloc(const char *spec, lf_error *err)
+{
+    return lf_model_alloc_with(the_registry, spec, err);
+}
+
+lf_paramset *tool_params_read(const char *path, lf_error *err)
+{
+    return lf_paramset_read_with(the_registry, path, err);
 }

@@ -8,6 +8,8 @@
 
 #include "lugrefit/csv.h"
 #include "lugrefit/history.h"
+#include "lugrefit/model.h"
+#include "lugrefit/params.h"
 #include "lugrefit/status.h"
 #include "lugrefit/units.h"
 
@@ -82,6 +84,19 @@ typedef struct tool_progress {
 void tool_progress_init(tool_progress *p, const char *label);
 int tool_progress_cb(void *ctx, size_t done, size_t total);
 void tool_progress_end(tool_progress *p);
+
+/* The program's effect registry: the built-in catalogue plus the plugins
+ * given with --plugin FILE.so anywhere on the command line (main loads
+ * them before the subcommand runs).  Never NULL after tool_registry_init. */
+struct lf_registry;
+struct lf_registry *tool_registry(void);
+/* Creates the registry and loads every "--plugin FILE" of argv, removing
+ * those arguments; returns LF_OK or an exit code (message printed). */
+int tool_registry_init(int *argc, char **argv);
+void tool_registry_free(void);
+/* lf_model_alloc_with / lf_paramset_read_with against tool_registry(). */
+lf_model *tool_model_alloc(const char *spec, lf_error *err);
+lf_paramset *tool_params_read(const char *path, lf_error *err);
 
 /* Monotonic clock [s]. */
 double tool_now(void);

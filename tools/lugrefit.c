@@ -68,8 +68,13 @@ int main(int argc, char **argv)
         return 0;
     }
     for (i = 0; i < sizeof commands / sizeof *commands; i++)
-        if (strcmp(argv[1], commands[i].name) == 0)
-            return commands[i].fn(argc - 1, argv + 1);
+        if (strcmp(argv[1], commands[i].name) == 0) {
+            int rc = tool_registry_init(&argc, argv);
+            if (rc == LF_OK)
+                rc = commands[i].fn(argc - 1, argv + 1);
+            tool_registry_free();
+            return rc;
+        }
     fprintf(stderr, "lugrefit: unknown command '%s' (run 'lugrefit --help' for the list)\n",
             argv[1]);
     return LF_EUSAGE;

@@ -9,6 +9,7 @@
 #include <string.h>
 
 #include "lugrefit/atomic.h"
+#include "lugrefit/effect.h"
 
 static char *dupstr(const char *s)
 {
@@ -98,7 +99,8 @@ static int get_number(json_t *o, const char *key, double *out)
     return 1;
 }
 
-static lf_paramset *from_json(json_t *root, const char *name, lf_error *err)
+static lf_paramset *from_json(const lf_registry *reg, json_t *root, const char *name,
+                              lf_error *err)
 {
     json_t *jfmt, *jmodel, *jparams, *jfit, *jdata;
     lf_model *m = NULL;
@@ -122,7 +124,7 @@ static lf_paramset *from_json(json_t *root, const char *name, lf_error *err)
         lf_error_set(err, LF_EDATA, "%s: \"model\" (a string such as \"lugre\") is required", name);
         goto fail;
     }
-    m = lf_model_alloc(json_string_value(jmodel), err);
+    m = lf_model_alloc_with(reg, json_string_value(jmodel), err);
     if (!m) {
         lf_error_prefix(err, name);
         if (err)
@@ -230,6 +232,12 @@ fail:
 
 lf_paramset *lf_paramset_parse(const char *text, const char *name, lf_error *err)
 {
+    return lf_paramset_parse_with(NULL, text, name, err);
+}
+
+lf_paramset *lf_paramset_parse_with(const lf_registry *reg, const char *text, const char *name,
+                                    lf_error *err)
+{
     json_error_t je;
     json_t *root;
     lf_paramset *ps;
@@ -245,12 +253,17 @@ lf_paramset *lf_paramset_parse(const char *text, const char *name, lf_error *err
                      je.text);
         return NULL;
     }
-    ps = from_json(root, name, err);
+    ps = from_json(reg, root, name, err);
     json_decref(root);
     return ps;
 }
 
 lf_paramset *lf_paramset_read(const char *path, lf_error *err)
+{
+    return lf_paramset_read_with(NULL, path, err);
+}
+
+lf_paramset *lf_paramset_read_with(const lf_registry *reg, const char *path, lf_error *err)
 {
     FILE *fp;
     char *buf = NULL;
@@ -297,7 +310,7 @@ lf_paramset *lf_paramset_read(const char *path, lf_error *err)
         lf_error_set(err, LF_EDATA, "%s: looks like a binary file, not a JSON parameter file", path);
         goto done;
     }
-    ps = lf_paramset_parse(buf, path, err);
+    ps = lf_paramset_parse_with(reg, buf, path, err);
 done:
     fclose(fp);
     free(buf);

@@ -71,6 +71,14 @@ lf_paramset *lf_paramset_read(const char *path, lf_error *err);
 lf_paramset *lf_paramset_parse(const char *text, const char *name,
                                lf_error *err);
 
+struct lf_registry;
+/* As lf_paramset_read / _parse, with the model parsed against `reg` (the
+ * built-in catalogue plus loaded plugins; NULL = built-ins only). */
+lf_paramset *lf_paramset_read_with(const struct lf_registry *reg, const char *path,
+                                   lf_error *err);
+lf_paramset *lf_paramset_parse_with(const struct lf_registry *reg, const char *text,
+                                    const char *name, lf_error *err);
+
 /* Serialises to a malloc'd NUL-terminated JSON string (caller frees), the
  * document read (if any) updated with the current values, so unknown keys
  * are kept.  NULL on failure. */
