@@ -21,6 +21,8 @@ static void help(void)
            "stroke at any sampling rate and any sigma0. The state starts relaxed (z = 0).\n\n"
            "options:\n"
            "  --params P.json   parameter set (lugrefit-params/1, SI units)\n"
+           "  --model M         replay model M (e.g. lugre+thermal) with the values of P;\n"
+           "                    effects P lacks start at their null values (off)\n"
            "  -o OUT.csv        write time [s],stroke [m],velocity [m/s],force_measured [N],\n"
            "                    force_model [N],residual [N],z [m] (only the samples that\n"
            "                    count, see --max-stroke); written atomically\n"
@@ -61,7 +63,7 @@ static int write_csv(const char *path, const lf_history *h, const double *F, con
 int cmd_replay(int argc, char **argv)
 {
     tool_data_flags df = {0};
-    const char *data = NULL, *params = NULL, *out = NULL, *plot = NULL;
+    const char *data = NULL, *params = NULL, *out = NULL, *plot = NULL, *model = NULL;
     int json = 0, i, r, rc;
     lf_error err = {0};
     lf_history *h = NULL;
@@ -81,6 +83,7 @@ int cmd_replay(int argc, char **argv)
             continue;
         }
         if ((r = tool_flag_value(argc, argv, &i, "--params", &params)) != 0 ||
+            (r = tool_flag_value(argc, argv, &i, "--model", &model)) != 0 ||
             (r = tool_flag_value(argc, argv, &i, "-o", &out)) != 0 ||
             (r = tool_flag_value(argc, argv, &i, "--plot", &plot)) != 0 ||
             (r = tool_flag_value(argc, argv, &i, "--output", &out)) != 0) {
@@ -104,7 +107,7 @@ int cmd_replay(int argc, char **argv)
     if (!params)
         return tool_usage_error("replay", "--params P.json is required");
 
-    ps = tool_params_read(params, &err);
+    ps = tool_params_for_model(params, model, df.quiet, &err);
     if (!ps)
         return tool_fail(&err);
     if ((rc = tool_load_history(data, &df, 1, &h, &err)) != LF_OK)

@@ -38,6 +38,8 @@ static void surface_help(void)
         "  DATA.csv              the test history (time, stroke, force; units in the header)\n"
         "  --params P.json       the parameter set (e.g. written by 'lugrefit fit'); every\n"
         "                        parameter keeps its value there except the varied ones\n"
+        "  --model M             scan model M (e.g. lugre+thermal) with the values of P;\n"
+        "                        effects P lacks start at their null values\n"
         "  --vary NAME=LO:HI:N[:log]\n"
         "                        a grid axis: N points (2..10000) from LO to HI, SI units\n"
         "                        of the parameter (sigma0 N/m, sigma1 and sigma2 N.s/m, Fc\n"
@@ -96,7 +98,7 @@ static int parse_width(const char *s, int *w)
 
 int cmd_surface(int argc, char **argv)
 {
-    const char *data = NULL, *params = NULL, *out_csv = NULL, *out_png = NULL;
+    const char *data = NULL, *params = NULL, *out_csv = NULL, *out_png = NULL, *model = NULL;
     const char *vary[LF_SCAN_MAX_AXES + 1] = {NULL, NULL, NULL};
     const char *width_s = NULL, *scale_s = NULL;
     size_t nvary = 0, k;
@@ -125,7 +127,8 @@ int cmd_surface(int argc, char **argv)
                 return LF_EUSAGE;
             continue;
         }
-        if ((r = tool_flag_value(argc, argv, &i, "--params", &params)) != 0) {
+        if ((r = tool_flag_value(argc, argv, &i, "--params", &params)) != 0 ||
+            (r = tool_flag_value(argc, argv, &i, "--model", &model)) != 0) {
             if (r < 0)
                 return LF_EUSAGE;
             continue;
@@ -185,7 +188,7 @@ int cmd_surface(int argc, char **argv)
     if (scale_s && lf_report_scale_parse(scale_s, &scale, &err) != LF_OK)
         return tool_usage_error("surface", "--%s", err.msg);
 
-    ps = tool_params_read(params, &err);
+    ps = tool_params_for_model(params, model, df.quiet, &err);
     if (!ps) {
         rc = tool_fail(&err);
         goto done;

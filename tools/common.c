@@ -294,3 +294,25 @@ lf_paramset *tool_params_read(const char *path, lf_error *err)
 {
     return lf_paramset_read_with(the_registry, path, err);
 }
+
+lf_paramset *tool_params_for_model(const char *path, const char *model, int quiet,
+                                   lf_error *err)
+{
+    lf_paramset *ps = tool_params_read(path, err), *conv;
+    lf_model *m;
+    size_t missing = 0;
+    if (!ps || !model)
+        return ps;
+    if (!(m = tool_model_alloc(model, err))) {
+        lf_paramset_free(ps);
+        return NULL;
+    }
+    conv = lf_paramset_convert(ps, m, &missing, err);
+    if (conv && missing && !quiet)
+        fprintf(stderr, "lugrefit: %s has no values for %zu parameter%s of %s; they start at "
+                        "their null values (the effect is off)\n",
+                path, missing, missing == 1 ? "" : "s", m->name);
+    lf_model_free(m);
+    lf_paramset_free(ps);
+    return conv;
+}

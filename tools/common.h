@@ -97,6 +97,11 @@ void tool_registry_free(void);
 /* lf_model_alloc_with / lf_paramset_read_with against tool_registry(). */
 lf_model *tool_model_alloc(const char *spec, lf_error *err);
 lf_paramset *tool_params_read(const char *path, lf_error *err);
+/* Reads a parameter file and, when model is non-NULL, converts it to that
+ * model by parameter name (effects the file lacks start at their null
+ * values; a note says so unless quiet). */
+lf_paramset *tool_params_for_model(const char *path, const char *model, int quiet,
+                                   lf_error *err);
 
 /* Monotonic clock [s]. */
 double tool_now(void);

@@ -818,9 +818,6 @@ int lf_fit(const lf_model *m, const lf_history *const *h, size_t nh, const lf_fi
                             "(e.g. nlopt:LN_BOBYQA, nlopt:GN_CRS2_LM)",
                             method);
     }
-    if (opt.start && strcmp(opt.start->model->name, m->name) != 0)
-        return lf_error_set(err, LF_EUSAGE, "--start is a '%s' parameter set; the fit is of '%s'",
-                            opt.start->model->name, m->name);
     if ((rc = summarise(h, nh, &ds, err)) != LF_OK)
         return rc;
     if ((rc = setup(&c, m, h, nh, &opt, &ds, lo, hi, err)) != LF_OK)
@@ -843,10 +840,20 @@ int lf_fit(const lf_model *m, const lf_history *const *h, size_t nh, const lf_fi
     snprintf(res->method, sizeof res->method, "%s%s%s", use_grid ? "grid" : "start",
              local ? "+" : "", local == 1 ? "ceres" : (local == 2 ? method : ""));
     if (opt.start) {
-        memcpy(c.theta, opt.start->value, m->np * sizeof(double));
+        /* by name: a start of a simpler model leaves the new effects at
+         * their null values */
+        for (j = 0; j < m->np; j++) {
+            int q = lf_model_index(opt.start->model, m->param[j].name);
+            c.theta[j] = q >= 0 ? opt.start->value[q] : m->param[j].null_value;
+        }
         for (j = 0; j < m->np; j++)
             if (opt.fixed[j])
                 c.theta[j] = opt.fix_value[j];
+        if (lf_model_check(m, c.theta, err) != LF_OK) {
+            rc = err ? err->status : LF_EDATA;
+            lf_error_prefix(err, "--start");
+            goto fail;
+        }
     }
 
     lf_lsq_default_options(&lopt);

@@ -464,3 +464,30 @@ int lf_paramset_add_data(lf_paramset *ps, const char *path, const char *sha256,
     ps->ndata++;
     return LF_OK;
 }
+
+lf_paramset *lf_paramset_convert(const lf_paramset *ps, const lf_model *m, size_t *missing,
+                                 lf_error *err)
+{
+    lf_paramset *out;
+    size_t j, miss = 0;
+    if (!ps || !m) {
+        lf_error_set(err, LF_EINTERNAL, "lf_paramset_convert: NULL argument");
+        return NULL;
+    }
+    out = lf_paramset_alloc(m, err);
+    if (!out)
+        return NULL;
+    for (j = 0; j < m->np; j++) {
+        int k = lf_model_index(ps->model, m->param[j].name);
+        if (k >= 0) {
+            out->value[j] = ps->value[k];
+            out->fixed[j] = ps->fixed[k];
+        } else {
+            out->value[j] = m->param[j].null_value;
+            miss++;
+        }
+    }
+    if (missing)
+        *missing = miss;
+    return out;
+}

@@ -756,8 +756,13 @@ int lf_plot_replay(const char *path, const lf_history *h, const double *force_mo
     if (o.title)
         snprintf(title, sizeof title, "%s", o.title);
     else
-        snprintf(title, sizeof title, "Measured and model force%s%s",
-                 h->source ? ": " : "", h->source ? h->source : "");
+    {
+        /* the file's own name: a long path would run off the page */
+        const char *base = h->source ? strrchr(h->source, '/') : NULL;
+        base = base ? base + 1 : h->source;
+        snprintf(title, sizeof title, "Measured and model force%s%s", base ? ": " : "",
+                 base ? base : "");
+    }
 
     if ((rc = plot_begin(&pc, path, o.width, o.height, err)) != LF_OK)
         goto done;

@@ -94,6 +94,13 @@ int lf_paramset_get(const lf_paramset *ps, const char *name, double *value,
 int lf_paramset_set(lf_paramset *ps, const char *name, double value,
                     lf_error *err);
 
+/* A new set for model m with the values of ps copied by parameter name;
+ * parameters ps lacks take their null values (an effect that is not there
+ * yet) and *missing (may be NULL) counts them.  Parameters of ps that m
+ * lacks are dropped.  Uncertainty fields are not carried over. */
+lf_paramset *lf_paramset_convert(const lf_paramset *ps, const lf_model *m, size_t *missing,
+                                 lf_error *err);
+
 /* Appends a provenance record (path copied).  */
 int lf_paramset_add_data(lf_paramset *ps, const char *path,
                          const char *sha256, size_t samples, lf_error *err);
