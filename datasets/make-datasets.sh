@@ -28,3 +28,10 @@ P=datasets/friction-13kip.params.json
 "$LUGREFIT" synth --params "$P" --program sine --frequency 0.5 --duration 20 \
     --rate 200 --amplitude 0.2in --noise 300N --quantize 1e-5in --seed 2 \
     -o datasets/friction-13kip-sine.csv
+
+# The same 13-kip test with a hidden effect, for `lugrefit tour` and
+# `lugrefit diagnose`: the friction fades as the device heats (thermal:
+# fade 3e-6 1/J, tau 60 s; see friction-13kip-hot.params.json).
+"$LUGREFIT" synth --params datasets/friction-13kip-hot.params.json --program thesis \
+    --duration 50 --rate 200 --amplitude 0.2in --noise 300N --quantize 1e-5in --seed 3 \
+    -o datasets/friction-13kip-hot.csv
