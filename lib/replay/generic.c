@@ -5,6 +5,7 @@
 
 #include "lugrefit/effect.h"
 #include "replay/generic.h"
+#include "replay/kernel.h"
 
 static double accel_at(const lf_history *h, size_t i)
 {
@@ -74,13 +75,13 @@ void lf_replay_effects(const lf_model *m, const double *p, const lf_history *h, 
         if (ve != 0.0) {
             double r = fabs(lvl.v_strib / lvl.vs);
             double ex = lvl.delta == 2.0 ? r * r : pow(r, lvl.delta);
-            double g = lvl.Fc + (lvl.Fs - lvl.Fc) * exp(-ex);
+            double g = lvl.Fc + (lvl.Fs - lvl.Fc) * lf_exp_nonpos_inline(-ex);
             double a, zss, e;
             if (!(g > 0.0))
                 g = 1e-300; /* a level driven to zero by an effect: no friction */
             a = lvl.sigma0 * fabs(ve) / g;
             zss = (ve > 0.0 ? g : -g) / lvl.sigma0;
-            e = a * in.h < 700.0 ? exp(-a * in.h) : 0.0;
+            e = lf_exp_nonpos_inline(-a * in.h);
             z = zss + (z - zss) * e;
             zdot = a * (zss - z);
         }

@@ -16,40 +16,7 @@
 
 #define LF_BLOCK 256
 
-static inline double exp_nonpos(double x)
-{
-    /* Cody–Waite: x = k·ln2 + r, |r| <= ln2/2; e^r by its Taylor series to
-     * r^13 (truncation < 4e-18); 2^k by building the exponent bits. */
-    const double shift = 0x1.8p52, log2e = 1.4426950408889634;
-    const double ln2_hi = 6.93147180369123816490e-01, ln2_lo = 1.90821492927058770002e-10;
-    double t, k, r, p, s;
-    uint64_t bits;
-    x = x < -708.0 ? -708.0 : x;
-    t = x * log2e + shift;
-    k = t - shift;
-    r = (x - k * ln2_hi) - k * ln2_lo;
-    p = 1.0 / 6227020800.0;
-    p = p * r + 1.0 / 479001600.0;
-    p = p * r + 1.0 / 39916800.0;
-    p = p * r + 1.0 / 3628800.0;
-    p = p * r + 1.0 / 362880.0;
-    p = p * r + 1.0 / 40320.0;
-    p = p * r + 1.0 / 5040.0;
-    p = p * r + 1.0 / 720.0;
-    p = p * r + 1.0 / 120.0;
-    p = p * r + 1.0 / 24.0;
-    p = p * r + 1.0 / 6.0;
-    p = p * r + 0.5;
-    p = p * r + 1.0;
-    p = p * r + 1.0;
-    memcpy(&bits, &t, sizeof bits);
-    /* low bits of t hold k (two's complement); 2^k = (k + 1023) << 52 */
-    bits = (bits + 1023u) << 52;
-    memcpy(&s, &bits, sizeof s);
-    return p * s;
-}
-
-double lf_exp_nonpos(double x) { return exp_nonpos(x); }
+double lf_exp_nonpos(double x) { return lf_exp_nonpos_inline(x); }
 
 /* Prepares samples [i0, i0+m) : e, c, a, zss.  tb = t + i0 - 1 and
  * vb = v + i0, so that the loop indexes from 0. */
@@ -63,11 +30,11 @@ LF_CLONES static void prepare(const double *restrict p, const double *restrict t
     for (j = 0; j < m; j++) {
         double vi = vb[j], h = tb[j + 1] - tb[j];
         double r = vi * inv_vs, r2 = r * r;
-        double g = fc + df * exp_nonpos(-r2);
+        double g = fc + df * lf_exp_nonpos_inline(-r2);
         double a = s0 * fabs(vi) / g;
         double sgn = (double)((vi > 0.0) - (vi < 0.0));
         double zss = sgn * g * inv_s0;
-        double e = exp_nonpos(-(a * h));
+        double e = lf_exp_nonpos_inline(-(a * h));
         E[j] = e;
         C[j] = (1.0 - e) * zss;
         A[j] = a;
@@ -88,12 +55,12 @@ LF_CLONES static void prepare_full(const double *restrict p, const double *restr
     for (j = 0; j < m; j++) {
         double vi = vb[j], h = tb[j + 1] - tb[j];
         double r = vi * inv_vs, r2 = r * r;
-        double es = exp_nonpos(-r2);
+        double es = lf_exp_nonpos_inline(-r2);
         double g = fc + df * es;
         double a = s0 * fabs(vi) / g;
         double sgn = (double)((vi > 0.0) - (vi < 0.0));
         double zss = sgn * g * inv_s0;
-        double e = exp_nonpos(-(a * h));
+        double e = lf_exp_nonpos_inline(-(a * h));
         E[j] = e;
         C[j] = (1.0 - e) * zss;
         A[j] = a;

@@ -10,6 +10,43 @@
 #define LF_REPLAY_KERNEL_H
 
 #include <stddef.h>
+#include <stdint.h>
+#include <string.h>
+
+/* exp(x) for x <= 0, inlined (see lf_exp_nonpos). */
+static inline double lf_exp_nonpos_inline(double x)
+{
+    /* Cody–Waite: x = k·ln2 + r, |r| <= ln2/2; e^r by its Taylor series to
+     * r^13 (truncation < 4e-18); 2^k by building the exponent bits. */
+    const double shift = 0x1.8p52, log2e = 1.4426950408889634;
+    const double ln2_hi = 6.93147180369123816490e-01, ln2_lo = 1.90821492927058770002e-10;
+    double t, k, r, p, s;
+    uint64_t bits;
+    x = x < -708.0 ? -708.0 : x;
+    t = x * log2e + shift;
+    k = t - shift;
+    r = (x - k * ln2_hi) - k * ln2_lo;
+    p = 1.0 / 6227020800.0;
+    p = p * r + 1.0 / 479001600.0;
+    p = p * r + 1.0 / 39916800.0;
+    p = p * r + 1.0 / 3628800.0;
+    p = p * r + 1.0 / 362880.0;
+    p = p * r + 1.0 / 40320.0;
+    p = p * r + 1.0 / 5040.0;
+    p = p * r + 1.0 / 720.0;
+    p = p * r + 1.0 / 120.0;
+    p = p * r + 1.0 / 24.0;
+    p = p * r + 1.0 / 6.0;
+    p = p * r + 0.5;
+    p = p * r + 1.0;
+    p = p * r + 1.0;
+    memcpy(&bits, &t, sizeof bits);
+    /* low bits of t hold k (two's complement); 2^k = (k + 1023) << 52 */
+    bits = (bits + 1023u) << 52;
+    memcpy(&s, &bits, sizeof s);
+    return p * s;
+}
+
 
 /* exp(x) for x <= 0 (clamped at -708), within 2 ulp of libm; vectorisable. */
 double lf_exp_nonpos(double x);
