@@ -47,7 +47,12 @@ C
 cmake -S consumer -B consumer/build -DCMAKE_PREFIX_PATH="$W/prefix" > consumer.log 2>&1 &&
   cmake --build consumer/build >> consumer.log 2>&1
 check "a project builds against it with find_package(lugrefit)" '[ $? = 0 ]'
-out=$(LD_LIBRARY_PATH="$W/prefix/lib:$W/prefix/lib/x86_64-linux-gnu" consumer/build/consumer 2>&1)
+# a sanitizer build of the library needs its runtime loaded first in a
+# consumer that was not built with it
+pre=""
+if ldd "$BIN" | grep -q libasan; then pre=$(gcc -print-file-name=libasan.so); fi
+out=$(LD_PRELOAD="$pre" ASAN_OPTIONS=detect_leaks=0 \
+      LD_LIBRARY_PATH="$W/prefix/lib:$W/prefix/lib/x86_64-linux-gnu" consumer/build/consumer 2>&1)
 check "and runs a replay through it ($out)" '[ "${out%% *}" != "" ] && echo "$out" | grep -q " 0 "'
 echo "$pass passed, $fail failed"
 [ "$fail" = 0 ]
