@@ -19,29 +19,7 @@ mkdir -p "$WORK" || exit 1
 printf 'leak:libfontconfig\nleak:libcairo\nleak:libpango\n' >"$WORK/lsan.supp"
 export LSAN_OPTIONS="suppressions=$WORK/lsan.supp${LSAN_OPTIONS:+:$LSAN_OPTIONS}"
 
-pass=0
-fail=0
-ok() { pass=$((pass + 1)); echo "ok   - $1"; }
-bad() { fail=$((fail + 1)); echo "FAIL - $1"; }
-check() { # check "description" command...
-    local what=$1
-    shift
-    if "$@"; then ok "$what"; else bad "$what"; fi
-}
-# expect_exit CODE "description" command...
-expect_exit() {
-    local want=$1 what=$2 got
-    shift 2
-    "$@" >"$WORK/out.txt" 2>"$WORK/err.txt"
-    got=$?
-    if [ "$got" -eq "$want" ]; then
-        ok "$what (exit $got)"
-    else
-        bad "$what: exit $got, expected $want"
-        sed 's/^/    stderr: /' "$WORK/err.txt" | head -5
-    fi
-}
-is_png() { [ -s "$1" ] && [ "$(head -c 8 "$1" | od -An -tx1 | tr -d ' \n')" = 89504e470d0a1a0a ]; }
+. "$SRC/tests/support/clitest.sh"
 
 PY=python3
 command -v "$PY" >/dev/null 2>&1 || PY=
@@ -178,5 +156,4 @@ expect_exit 73 "--report into a missing folder" "$BIN" fit damper.csv --report n
 : >plainfile
 expect_exit 73 "--plots under a regular file" "$BIN" fit damper.csv --plots plainfile/figs
 
-echo "$pass passed, $fail failed"
-[ "$fail" -eq 0 ]
+finish

@@ -6,16 +6,16 @@ set -u
 BIN=$1 SRC=$2 W=$3
 B=$(cd "$(dirname "$BIN")/.." && pwd)
 rm -rf "$W" && mkdir -p "$W" && cd "$W" || exit 1
-pass=0 fail=0
-check() { if eval "$2"; then pass=$((pass + 1)); echo "ok   - $1"; else fail=$((fail + 1)); echo "FAIL - $1"; fi; }
+WORK=$W
+. "$SRC/tests/support/clitest.sh"
 
 cmake --install "$B" --prefix "$W/prefix" > install.log 2>&1
-check "cmake --install succeeds" '[ $? = 0 ]'
-check "program installed" '[ -x prefix/bin/lugrefit ]'
-check "installed program runs" 'prefix/bin/lugrefit --version | grep -q lugrefit'
-check "headers installed" '[ -f prefix/include/lugrefit/replay.h ] && [ -f prefix/include/lugrefit/status.h ]'
-check "CMake package installed" 'ls prefix/lib*/cmake/lugrefit/lugrefitConfig.cmake >/dev/null 2>&1 || ls prefix/lib/*/cmake/lugrefit/lugrefitConfig.cmake >/dev/null 2>&1'
-check "datasets installed" 'ls prefix/share/lugrefit/datasets/friction-13kip.csv >/dev/null'
+check_eval "cmake --install succeeds" '[ $? = 0 ]'
+check_eval "program installed" '[ -x prefix/bin/lugrefit ]'
+check_eval "installed program runs" 'prefix/bin/lugrefit --version | grep -q lugrefit'
+check_eval "headers installed" '[ -f prefix/include/lugrefit/replay.h ] && [ -f prefix/include/lugrefit/status.h ]'
+check_eval "CMake package installed" 'ls prefix/lib*/cmake/lugrefit/lugrefitConfig.cmake >/dev/null 2>&1 || ls prefix/lib/*/cmake/lugrefit/lugrefitConfig.cmake >/dev/null 2>&1'
+check_eval "datasets installed" 'ls prefix/share/lugrefit/datasets/friction-13kip.csv >/dev/null'
 
 mkdir -p consumer && cat > consumer/CMakeLists.txt <<'C'
 cmake_minimum_required(VERSION 3.18)
@@ -46,13 +46,12 @@ int main(void)
 C
 cmake -S consumer -B consumer/build -DCMAKE_PREFIX_PATH="$W/prefix" > consumer.log 2>&1 &&
   cmake --build consumer/build >> consumer.log 2>&1
-check "a project builds against it with find_package(lugrefit)" '[ $? = 0 ]'
+check_eval "a project builds against it with find_package(lugrefit)" '[ $? = 0 ]'
 # a sanitizer build of the library needs its runtime loaded first in a
 # consumer that was not built with it
 pre=""
 if ldd "$BIN" | grep -q libasan; then pre=$(gcc -print-file-name=libasan.so); fi
 out=$(LD_PRELOAD="$pre" ASAN_OPTIONS=detect_leaks=0 \
       LD_LIBRARY_PATH="$W/prefix/lib:$W/prefix/lib/x86_64-linux-gnu" consumer/build/consumer 2>&1)
-check "and runs a replay through it ($out)" '[ "${out%% *}" != "" ] && echo "$out" | grep -q " 0 "'
-echo "$pass passed, $fail failed"
-[ "$fail" = 0 ]
+check_eval "and runs a replay through it ($out)" '[ "${out%% *}" != "" ] && echo "$out" | grep -q " 0 "'
+finish

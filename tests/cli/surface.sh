@@ -17,28 +17,7 @@ mkdir -p "$WORK" || exit 1
 printf 'leak:libfontconfig\nleak:libcairo\nleak:libpango\n' >"$WORK/lsan.supp"
 export LSAN_OPTIONS="suppressions=$WORK/lsan.supp${LSAN_OPTIONS:+:$LSAN_OPTIONS}"
 
-pass=0
-fail=0
-ok() { pass=$((pass + 1)); echo "ok   - $1"; }
-bad() { fail=$((fail + 1)); echo "FAIL - $1"; }
-check() { # check "description" command...
-    local what=$1
-    shift
-    if "$@"; then ok "$what"; else bad "$what"; fi
-}
-# expect_exit CODE "description" command...
-expect_exit() {
-    local want=$1 what=$2 got
-    shift 2
-    "$@" >"$WORK/out.txt" 2>"$WORK/err.txt"
-    got=$?
-    if [ "$got" -eq "$want" ]; then
-        ok "$what (exit $got)"
-    else
-        bad "$what: exit $got, expected $want"
-        sed 's/^/    stderr: /' "$WORK/err.txt" | head -5
-    fi
-}
+. "$SRC/tests/support/clitest.sh"
 
 # ---------------------------------------------------------------- data
 # 20 s at 200 Hz of a 0.15 in sine stroke at 0.5 Hz and a smoothed
@@ -199,5 +178,4 @@ expect_exit 66 "failed run with an existing -o" "$BIN" surface "$WORK/no-such.cs
 check "existing output untouched" test "$(cat "$WORK/keep.csv")" = "keep me"
 check "still no temporary files" test -z "$(find "$WORK" -name '*.tmp*')"
 
-echo "$pass passed, $fail failed"
-[ "$fail" -eq 0 ]
+finish

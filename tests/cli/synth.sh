@@ -8,29 +8,10 @@ WORK=$3
 rm -rf "$WORK"
 mkdir -p "$WORK"
 P="$SRC/datasets/friction-13kip.params.json"
-pass=0
-fail=0
-
-ok() { pass=$((pass + 1)); }
-bad() { fail=$((fail + 1)); echo "FAIL: $*"; }
-check() { # check DESCRIPTION COMMAND...
-    local what=$1
-    shift
-    if "$@"; then ok; else bad "$what"; fi
-}
-expect_rc() { # expect_rc WANT DESCRIPTION COMMAND...
-    local want=$1 what=$2 rc
-    shift 2
-    "$@" >"$WORK/out.txt" 2>"$WORK/err.txt"
-    rc=$?
-    if [ "$rc" -eq "$want" ]; then ok; else bad "$what: exit $rc, want $want ($(head -c 300 "$WORK/err.txt"))"; fi
-}
-no_leftovers() { # nothing temporary or partial in a directory
-    ! ls -A "$1" | grep -q -E '\.tmp|^partial'
-}
+. "$SRC/tests/support/clitest.sh"
 
 # --- the default program: files, header, rows ----------------------------
-expect_rc 0 "default synth" "$BIN" synth --params "$P" --noise 300N --quantize 1e-5in --seed 1 \
+expect_exit 0 "default synth" "$BIN" synth --params "$P" --noise 300N --quantize 1e-5in --seed 1 \
     -o "$WORK/a.csv"
 check "a.csv written" test -s "$WORK/a.csv"
 check "a.truth.json written (OUT without .csv)" test -s "$WORK/a.truth.json"
@@ -84,51 +65,51 @@ check "different seed, same (thesis) stroke" cmp -s <(cut -d, -f1,2 "$WORK/a.csv
 
 # --- every program, units on the flags --------------------------------------
 for prog in thesis sine chirp steps random; do
-    expect_rc 0 "program $prog" "$BIN" synth --params "$P" --program "$prog" --duration 10 \
+    expect_exit 0 "program $prog" "$BIN" synth --params "$P" --program "$prog" --duration 10 \
         --rate 100Hz --amplitude 5mm --noise 0.067kip --stroke-noise 1e-5in --seed 4 --quiet \
         -o "$WORK/p-$prog.csv"
     r=$(grep -v '^#' "$WORK/p-$prog.csv" | tail -n +2 | wc -l)
     check "$prog: 1001 rows for 10 s at 100 Hz (got $r)" test "$r" -eq 1001
 done
-expect_rc 0 "--units for the output" "$BIN" synth --params "$P" --program sine --duration 2 \
+expect_exit 0 "--units for the output" "$BIN" synth --params "$P" --program sine --duration 2 \
     --units time=ms,stroke=mm,force=N --quiet -o "$WORK/u.csv"
 check "--units header" test "$(grep -v '^#' "$WORK/u.csv" | head -1)" = "time [ms],stroke [mm],force [N]"
 check "sine peak 5.08 mm" awk -F, '!/^#/ && NR > 3 { a = $2 < 0 ? -$2 : $2; if (a > m) m = a } END { exit !(m > 5.079 && m < 5.0801) }' "$WORK/u.csv"
 
 # --- a user stroke ------------------------------------------------------------
 "$BIN" synth --params "$P" --program chirp --duration 10 --quiet -o "$WORK/clean.csv"
-expect_rc 0 "--stroke FILE" "$BIN" synth --params "$P" --stroke "$WORK/clean.csv" --quiet \
+expect_exit 0 "--stroke FILE" "$BIN" synth --params "$P" --stroke "$WORK/clean.csv" --quiet \
     -o "$WORK/twin.csv"
 check "--stroke: same rows, same force (noise-free)" bash -c "paste -d, <(tail -n +4 '$WORK/clean.csv') <(tail -n +4 '$WORK/twin.csv') | awk -F, '{ d = \$3 - \$6; if (d < 0) d = -d; if (\$1 != \$4 || d > 1e-6) exit 1; n++ } END { exit !(n == 2001) }'"
 check "--stroke: truth names the stroke file" grep -q '"stroke"' "$WORK/twin.truth.json"
 
 # --- help ---------------------------------------------------------------------
-expect_rc 0 "--help" "$BIN" synth --help
+expect_exit 0 "--help" "$BIN" synth --help
 check "--help describes every program" bash -c "for p in thesis sine chirp steps random; do grep -q \"^  \$p \" '$WORK/out.txt' || exit 1; done"
 check "--help has an example" grep -q 'example' "$WORK/out.txt"
 
 # --- errors: exit codes, and nothing half-written -----------------------------
 E="$WORK/errors"
 mkdir -p "$E"
-expect_rc 64 "unknown flag" "$BIN" synth --params "$P" --bogus -o "$E/x.csv"
-expect_rc 64 "missing -o" "$BIN" synth --params "$P"
-expect_rc 64 "missing --params" "$BIN" synth -o "$E/x.csv"
-expect_rc 64 "flag without its value" "$BIN" synth --params "$P" -o
-expect_rc 64 "unknown program" "$BIN" synth --params "$P" --program square -o "$E/x.csv"
-expect_rc 64 "a force unit on a length" "$BIN" synth --params "$P" --stroke-noise 3N -o "$E/x.csv"
-expect_rc 64 "negative noise" "$BIN" synth --params "$P" --noise -5N -o "$E/x.csv"
-expect_rc 64 "frequency above Nyquist" "$BIN" synth --params "$P" --program sine --frequency 150 -o "$E/x.csv"
-expect_rc 64 "--program with --stroke" "$BIN" synth --params "$P" --program sine --stroke "$WORK/clean.csv" -o "$E/x.csv"
-expect_rc 64 "bad seed" "$BIN" synth --params "$P" --seed -3 -o "$E/x.csv"
-expect_rc 64 "unknown model" "$BIN" synth --params "$P" --model coulomb -o "$E/x.csv"
-expect_rc 66 "missing --params file" "$BIN" synth --params "$E/nope.json" -o "$E/x.csv"
+expect_exit 64 "unknown flag" "$BIN" synth --params "$P" --bogus -o "$E/x.csv"
+expect_exit 64 "missing -o" "$BIN" synth --params "$P"
+expect_exit 64 "missing --params" "$BIN" synth -o "$E/x.csv"
+expect_exit 64 "flag without its value" "$BIN" synth --params "$P" -o
+expect_exit 64 "unknown program" "$BIN" synth --params "$P" --program square -o "$E/x.csv"
+expect_exit 64 "a force unit on a length" "$BIN" synth --params "$P" --stroke-noise 3N -o "$E/x.csv"
+expect_exit 64 "negative noise" "$BIN" synth --params "$P" --noise -5N -o "$E/x.csv"
+expect_exit 64 "frequency above Nyquist" "$BIN" synth --params "$P" --program sine --frequency 150 -o "$E/x.csv"
+expect_exit 64 "--program with --stroke" "$BIN" synth --params "$P" --program sine --stroke "$WORK/clean.csv" -o "$E/x.csv"
+expect_exit 64 "bad seed" "$BIN" synth --params "$P" --seed -3 -o "$E/x.csv"
+expect_exit 64 "unknown model" "$BIN" synth --params "$P" --model coulomb -o "$E/x.csv"
+expect_exit 66 "missing --params file" "$BIN" synth --params "$E/nope.json" -o "$E/x.csv"
 check "66 names the file" grep -q 'nope.json' "$WORK/err.txt"
-expect_rc 66 "missing --stroke file" "$BIN" synth --params "$P" --stroke "$E/nope.csv" -o "$E/x.csv"
+expect_exit 66 "missing --stroke file" "$BIN" synth --params "$P" --stroke "$E/nope.csv" -o "$E/x.csv"
 printf '{"format": "other/1", "model": "lugre"}\n' >"$E/bad.json"
-expect_rc 65 "bad parameter file" "$BIN" synth --params "$E/bad.json" -o "$E/x.csv"
-expect_rc 73 "unwritable -o" "$BIN" synth --params "$P" -o "$E/no-such-dir/x.csv"
+expect_exit 65 "bad parameter file" "$BIN" synth --params "$E/bad.json" -o "$E/x.csv"
+expect_exit 73 "unwritable -o" "$BIN" synth --params "$P" -o "$E/no-such-dir/x.csv"
 check "73 message starts 'lugrefit: '" grep -q '^lugrefit: ' "$WORK/err.txt"
-expect_rc 73 "unwritable truth" "$BIN" synth --params "$P" --truth "$E/no-such-dir/t.json" -o "$E/x.csv"
+expect_exit 73 "unwritable truth" "$BIN" synth --params "$P" --truth "$E/no-such-dir/t.json" -o "$E/x.csv"
 check "no history left without its truth" test ! -e "$E/x.csv"
 check "no output from failed runs" test -z "$(ls -A "$E" | grep -v -E '^(bad\.json)$')"
 check "no temporary files left" no_leftovers "$E"
@@ -136,8 +117,7 @@ check "no temporary files left in the work dir" no_leftovers "$WORK"
 
 # an existing output is replaced only by a complete one
 cp "$WORK/a.csv" "$E/keep.csv"
-expect_rc 64 "failed run" "$BIN" synth --params "$P" --noise -1N -o "$E/keep.csv"
+expect_exit 64 "failed run" "$BIN" synth --params "$P" --noise -1N -o "$E/keep.csv"
 check "a failed run leaves the old file untouched" cmp -s "$WORK/a.csv" "$E/keep.csv"
 
-echo "$pass passed, $fail failed"
-[ "$fail" -eq 0 ]
+finish
