@@ -18,9 +18,22 @@ endforeach()
 
 # End-to-end tests of the program: tests/cli/*.sh, run with the binary path.
 file(GLOB LF_CLI_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.sh)
+list(FILTER LF_CLI_TESTS EXCLUDE REGEX "/plugin\\.sh$") # needs the plugin: below
 foreach(script ${LF_CLI_TESTS})
   get_filename_component(name ${script} NAME_WE)
   add_test(NAME cli_${name}
            COMMAND bash ${script} $<TARGET_FILE:lugrefit_cli> ${PROJECT_SOURCE_DIR}
                    ${CMAKE_CURRENT_BINARY_DIR}/cli-work/${name})
 endforeach()
+
+# The worked plugin example (tests/plugin/README.md): a MODULE that uses only
+# the public header; lf_registry_add is resolved from the program loading it.
+add_library(lf_plugin_ripple MODULE ${CMAKE_CURRENT_SOURCE_DIR}/plugin/ripple.c)
+target_include_directories(lf_plugin_ripple PRIVATE ${PROJECT_SOURCE_DIR}/lib/include)
+target_link_libraries(lf_plugin_ripple PRIVATE lugrefit_warnings)
+set_target_properties(lf_plugin_ripple PROPERTIES PREFIX "" OUTPUT_NAME ripple
+  LIBRARY_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/plugin)
+add_test(NAME cli_plugin
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/plugin.sh $<TARGET_FILE:lugrefit_cli>
+                 ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/cli-work/plugin
+                 $<TARGET_FILE:lf_plugin_ripple> $<TARGET_FILE:lugrefit>)

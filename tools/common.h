@@ -21,6 +21,8 @@ int cmd_bench(int argc, char **argv);
 int cmd_tour(int argc, char **argv);
 int cmd_fit(int argc, char **argv);
 int cmd_compare(int argc, char **argv);
+int cmd_diagnose(int argc, char **argv);
+int cmd_effects(int argc, char **argv);
 
 /* Prints "lugrefit: MESSAGE" to stderr and returns the status (exit code). */
 int tool_fail(const lf_error *err);

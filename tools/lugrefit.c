@@ -18,6 +18,8 @@ static const command commands[] = {
     {"fit", cmd_fit, "identify the parameters (grid + Ceres/NLopt), with uncertainty"},
     {"surface", cmd_surface, "sum of squared residuals over a 1-D or 2-D parameter grid"},
     {"compare", cmd_compare, "parameter sets side by side: rms, noise ratio, AIC/BIC, regimes"},
+    {"diagnose", cmd_diagnose, "where and why the model fails; which effect is missing"},
+    {"effects", cmd_effects, "the effects catalogue: each effect's equations and parameters"},
     {"bench", cmd_bench, "speed figures on a synthetic 12,000-sample history"},
     {"tour", cmd_tour, "the main job on the shipped default data"},
 };

@@ -128,8 +128,7 @@ int lf_synth_stroke(const lf_synth_options *opt, double *t, double *x,
 /* Makes a synthetic test from a stroke program.
  *
  * m, p: the model and its parameter vector (m->np values, SI) that make
- * the true force; the model must have no effects (plain "lugre") for now
- * (LF_EUSAGE otherwise).  opt: NULL = defaults.
+ * the true force (any model, with or without effects).  opt: NULL = defaults.
  *
  * Returns a new history (caller frees with lf_history_free): t, the
  * recorded stroke in x and x_raw (equal), v differenced from it, and the

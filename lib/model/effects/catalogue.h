@@ -7,9 +7,18 @@
 #include "lugrefit/effect.h"
 
 #define LF_EFFECT_CATALOGUE(X) \
+    X(stribeck_shape)          \
     X(asymmetry)               \
+    X(position)                \
     X(thermal)                 \
-    X(offset)
+    X(nonlinear_viscous)       \
+    X(frictional_lag)          \
+    X(sensor_delay)            \
+    X(offset)                  \
+    X(spring)                  \
+    X(inertia)                 \
+    X(sigma1_velocity)         \
+    X(backlash)
 
 #define LF_EFFECT_DECLARE_(id) extern const lf_effect_type lf_effect_##id;
 LF_EFFECT_CATALOGUE(LF_EFFECT_DECLARE_)

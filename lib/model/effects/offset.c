@@ -2,7 +2,7 @@
 #include "model/effects/catalogue.h"
 
 static const lf_param_info params[] = {
-    {"F0", "N", -1e12, 1e12, 0.0, 0.0, 0, "constant force-sensor bias added to the measurement"},
+    {"F0", "N", -1e12, 1e12, 0.0, 500.0, 0, "constant force-sensor bias added to the measurement"},
 };
 
 static double output(const double *p, const double *state, const lf_step_input *in)
