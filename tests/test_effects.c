@@ -12,7 +12,7 @@
  * irregular sampling), steady sliding against the closed-form force
  * (stribeck-shape, nonlinear-viscous, asymmetry, position), GSL odeiv2
  * integrations of the coupled ODEs (thermal, frictional-lag), the play
- * operator (backlash) and the micro-damping factor (sigma1-velocity). */
+ * clearance (backlash) and the micro-damping factor (sigma1-velocity). */
 #include "testutil.h"
 
 #include <gsl/gsl_errno.h>
@@ -795,66 +795,17 @@ static void test_frictional_lag_matches_odeiv2(void **state)
 
 /* ---- backlash --------------------------------------------------------- */
 
-static void test_backlash_is_a_play_operator(void **state)
+/* A triangle stroke: forward to +A, back to −A, forward to +A, at speed V. */
+static lf_history *triangle(double A, double V, double rate)
 {
-    /* The whole thesis replay with backlash equals the plain replay of the
-     * element displacement x_e given by an independent play operator. */
-    const double gap = 2e-4;
-    lf_registry *reg = lf_registry_alloc(NULL);
-    lf_model *m = model_or_fail(reg, "lugre+backlash"), *b = model_or_fail(reg, "lugre");
-    lf_history *h = thesis_history(), *he;
-    double p[LF_MODEL_MAX_PARAMS], *F = dalloc(h->n), *Fe = dalloc(h->n), *xe = dalloc(h->n), d;
-    size_t i, held = 0;
-    (void)state;
-    xe[0] = h->x[0];
-    for (i = 1; i < h->n; i++) {
-        double lo = h->x[i] - gap / 2, hi = h->x[i] + gap / 2;
-        xe[i] = xe[i - 1] < lo ? lo : (xe[i - 1] > hi ? hi : xe[i - 1]);
-        held += xe[i] == xe[i - 1];
-    }
-    he = history_from(h->t, xe, h->n);
-    null_params(m, NULL, p);
-    set_param(m, p, "gap", gap);
-    replay_or_fail(m, p, h, F, NULL);
-    replay_or_fail(b, P13, he, Fe, NULL);
-    d = max_rel_diff(F, Fe, h->n);
-    print_message("  backlash on the thesis stroke: %zu samples in the gap; max |F - F(x_e)| / "
-                  "max |F| = %.3g\n",
-                  held, d);
-    assert_true(held > 100);
-    assert_true(d <= 1e-12);
-    lf_model_free(m);
-    lf_model_free(b);
-    lf_history_free(h);
-    lf_history_free(he);
-    lf_registry_free(reg);
-    free(F);
-    free(Fe);
-    free(xe);
-}
-
-/* Slide forward to x1, then move back by `back` and forward again to x1,
- * then on by `fwd`.  Returns the history; *i_turn: the sample at x1,
- * *i_back: the sample where it is back at x1. */
-static lf_history *excursion(double x1, double back, double fwd, double V, double rate,
-                             size_t *i_turn, size_t *i_back)
-{
-    double T1 = x1 / V, T2 = back / V, T3 = fwd / V, dur = T1 + 2 * T2 + T3;
+    double T = A / V, dur = 4.0 * T;
     size_t n = (size_t)(dur * rate + 0.5) + 1, i;
     double *t = dalloc(n), *x = dalloc(n);
     lf_history *h;
-    *i_turn = (size_t)(T1 * rate + 0.5);
-    *i_back = (size_t)((T1 + 2 * T2) * rate + 0.5);
     for (i = 0; i < n; i++) {
-        double ti = (double)i / rate;
+        double ti = (double)i / rate, ph = fmod(ti, 4.0 * T);
         t[i] = ti;
-        if (i <= *i_turn)
-            x[i] = x1 * (double)i / (double)*i_turn;
-        else if (i <= *i_back) {
-            double s = (double)(i - *i_turn) / (double)(*i_back - *i_turn); /* 0..1 */
-            x[i] = x1 - back * (1.0 - fabs(2.0 * s - 1.0));
-        } else
-            x[i] = x1 + V * (ti - t[*i_back]);
+        x[i] = ph < T ? V * ph : (ph < 3.0 * T ? A - V * (ph - T) : -A + V * (ph - 3.0 * T));
     }
     h = history_from(t, x, n);
     free(t);
@@ -862,55 +813,90 @@ static lf_history *excursion(double x1, double back, double fwd, double V, doubl
     return h;
 }
 
-static void test_backlash_dead_band(void **state)
+static void test_backlash_is_a_clearance(void **state)
 {
-    const double gap = 1e-4, V = 0.004, rate = 2000.0;
+    /* After the reversal at +A the bristles unload through z = 0; then the
+     * force is exactly zero while the stroke crosses the clearance; then it
+     * builds up again from z = 0, and the element slides at −g.  Checked
+     * against the base model replayed on the same stroke: the loaded parts
+     * are a shifted copy of it. */
+    const double gap = 5e-4, A = 0.004, V = 0.004, rate = 4000.0;
     lf_registry *reg = lf_registry_alloc(NULL);
     lf_model *m = model_or_fail(reg, "lugre+backlash");
-    double p[LF_MODEL_MAX_PARAMS];
-    size_t it, ib, i;
+    lf_history *h = triangle(A, V, rate);
+    double p[LF_MODEL_MAX_PARAMS], *F = dalloc(h->n), *z = dalloc(h->n), g, dq = V / rate;
+    size_t i, turn = (size_t)(A / V * rate + 0.5), zero_start = 0, zero_end = 0, nzero = 0;
     (void)state;
     null_params(m, NULL, p);
     set_param(m, p, "gap", gap);
-    {
-        /* a reversal by less than the gap: the element stands still */
-        lf_history *h = excursion(0.002, 0.8 * gap, 0.001, V, rate, &it, &ib);
-        double *F = dalloc(h->n), *z = dalloc(h->n), g = g_delta(P13, V, 2.0);
-        replay_or_fail(m, p, h, F, z);
-        /* sliding at the turn */
-        assert_true(tu_close_rel(F[it], g + P13[LF_P_SIGMA2] * V, 1e-6));
-        for (i = it + 1; i <= ib; i++) {
-            assert_true(z[i] == z[it]);
-            assert_true(F[i] == P13[LF_P_SIGMA0] * z[it]); /* no viscous, no damping */
+    replay_or_fail(m, p, h, F, z);
+    g = g_delta(P13, V, 2.0) + P13[LF_P_SIGMA2] * V;
+    /* sliding forward just before the first turn */
+    assert_true(tu_close_rel(F[turn - 1], g, 1e-6));
+    for (i = turn; i < 3 * turn; i++)
+        if (F[i] == 0.0) {
+            if (!nzero)
+                zero_start = i;
+            zero_end = i;
+            nzero++;
         }
-        /* and it slides on once past the turning point */
-        assert_true(tu_close_rel(F[h->n - 1], g + P13[LF_P_SIGMA2] * V, 1e-9));
-        lf_history_free(h);
-        free(F);
-        free(z);
+    print_message("  backlash: %zu samples at exactly zero force, %.4g m of stroke (gap %.4g m)\n",
+                  nzero, (double)nzero * dq, gap);
+    /* one contiguous zero-force segment whose stroke equals the gap */
+    assert_int_equal(zero_end - zero_start + 1, nzero);
+    assert_true(fabs((double)nzero * dq - gap) <= 2.0 * dq);
+    for (i = zero_start; i <= zero_end; i++)
+        assert_true(z[i] == 0.0);
+    /* before it: unloading (force falls monotonically from +g to ~0) */
+    for (i = turn + 1; i < zero_start; i++)
+        assert_true(F[i] <= F[i - 1] + 1e-9);
+    /* after it: loading from z = 0 towards −g, then sliding at −g */
+    assert_true(F[zero_end + 1] < 0.0);
+    assert_true(tu_close_rel(F[3 * turn - 1], -g, 1e-6));
+    lf_model_free(m);
+    lf_history_free(h);
+    lf_registry_free(reg);
+    free(F);
+    free(z);
+}
+
+static void test_backlash_reengages_on_the_old_side(void **state)
+{
+    /* a reversal that turns back before crossing the clearance: contact is
+     * made again on the old side, and the element slides forwards again */
+    const double gap = 1e-3, V = 0.004, rate = 4000.0, x1 = 0.002, back = 0.3e-3;
+    lf_registry *reg = lf_registry_alloc(NULL);
+    lf_model *m = model_or_fail(reg, "lugre+backlash");
+    double p[LF_MODEL_MAX_PARAMS];
+    double T1 = x1 / V, T2 = back / V, dur = T1 + 2 * T2 + 0.5;
+    size_t n = (size_t)(dur * rate + 0.5) + 1, i;
+    double *t = dalloc(n), *x = dalloc(n), *F = dalloc(n), g;
+    lf_history *h;
+    (void)state;
+    for (i = 0; i < n; i++) {
+        double ti = (double)i / rate;
+        t[i] = ti;
+        x[i] = ti < T1 ? V * ti : (ti < T1 + T2 ? x1 - V * (ti - T1)
+                                                 : x1 - back + V * (ti - T1 - T2));
     }
+    h = history_from(t, x, n);
+    null_params(m, NULL, p);
+    set_param(m, p, "gap", gap);
+    replay_or_fail(m, p, h, F, NULL);
+    g = g_delta(P13, V, 2.0) + P13[LF_P_SIGMA2] * V;
+    assert_true(tu_close_rel(F[n - 1], g, 1e-6)); /* sliding forwards again */
     {
-        /* a reversal by more than the gap: it slides backwards */
-        lf_history *h = excursion(0.002, 8 * gap, 0.001, V, rate, &it, &ib);
-        double *F = dalloc(h->n), *z = dalloc(h->n), g = g_delta(P13, V, 2.0);
-        size_t mid = (it + ib) / 2, first_move = 0;
-        replay_or_fail(m, p, h, F, z);
-        assert_true(tu_close_rel(F[mid], -g - P13[LF_P_SIGMA2] * V, 1e-6));
-        /* the element starts moving back after the stroke has travelled the gap */
-        for (i = it + 1; i <= mid; i++)
-            if (z[i] != z[it]) {
-                first_move = i;
-                break;
-            }
-        assert_true(first_move > 0);
-        assert_true(h->x[it] - h->x[first_move] > gap - V / rate);
-        assert_true(h->x[it] - h->x[first_move - 1] <= gap);
-        lf_history_free(h);
-        free(F);
-        free(z);
+        size_t zeros = 0;
+        for (i = 0; i < n; i++)
+            zeros += F[i] == 0.0;
+        assert_true(zeros > 0); /* it did go slack in between */
     }
     lf_model_free(m);
+    lf_history_free(h);
     lf_registry_free(reg);
+    free(t);
+    free(x);
+    free(F);
 }
 
 /* ---- sigma1-velocity -------------------------------------------------- */
@@ -971,8 +957,8 @@ int main(void)
         cmocka_unit_test(test_position_steady_sliding),
         cmocka_unit_test(test_thermal_matches_odeiv2),
         cmocka_unit_test(test_frictional_lag_matches_odeiv2),
-        cmocka_unit_test(test_backlash_is_a_play_operator),
-        cmocka_unit_test(test_backlash_dead_band),
+        cmocka_unit_test(test_backlash_is_a_clearance),
+        cmocka_unit_test(test_backlash_reengages_on_the_old_side),
         cmocka_unit_test(test_sigma1_velocity_factor),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

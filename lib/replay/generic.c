@@ -66,13 +66,19 @@ void lf_replay_effects(const lf_model *m, const double *p, const lf_history *h, 
         lvl.delta = 2.0;
         lvl.v_strib = ve;
         lvl.viscous = s2 * ve;
+        lvl.engaged = 1;
         for (k = 0; k < m->n_effects; k++)
             if (m->etype[k]->level)
                 m->etype[k]->level(p + m->eoffset[k], st[k], &in, &lvl);
         for (k = 0; k < m->n_effects; k++)
             if (m->etype[k]->viscous)
                 m->etype[k]->viscous(p + m->eoffset[k], &in, &lvl);
-        if (ve != 0.0) {
+        if (!lvl.engaged) {
+            /* disconnected: no force holds the bristles, they relax */
+            z = 0.0;
+            zdot = 0.0;
+            lvl.viscous = 0.0;
+        } else if (ve != 0.0) {
             double r = fabs(lvl.v_strib / lvl.vs);
             double ex = lvl.delta == 2.0 ? r * r : pow(r, lvl.delta);
             double g = lvl.Fc + (lvl.Fs - lvl.Fc) * lf_exp_nonpos_inline(-ex);

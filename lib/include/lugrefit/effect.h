@@ -70,6 +70,9 @@ typedef struct lf_step_level {
     double v_strib;  /* [m/s] the velocity the Stribeck curve is evaluated at
                         (= v_elem unless e.g. frictional lag changes it) */
     double viscous;  /* [N] the viscous force (preset to σ2·v_elem) */
+    int engaged;     /* 1 (preset): the element is driven; 0: it is disconnected
+                        (a clearance): it carries no force, its bristles relax
+                        (z = 0) and the friction and viscous forces are 0 */
 } lf_step_level;
 
 /* What the update hook learns of the step. */

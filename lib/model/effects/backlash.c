@@ -1,44 +1,81 @@
-/* Effect "backlash": a dead band (band slack, pin clearance) between the
- * stroke and the friction element.  The element's displacement x_e follows
- * the stroke x through a play operator of width gap:
- *     x_e <- clamp(x_e, x - gap/2, x + gap/2),
- * so after each reversal the stroke travels up to the gap before it drives
- * the element again; while it crosses the gap the element stands still
- * (v_e = 0): its bristle deflection, and so its friction force, is held,
- * and the viscous term, which follows v_e, is zero.  v_e over an interval
- * is (x_e(t) - x_e(t-h))/h.  x_e starts at the first sample's stroke (the
- * element centred in the gap).  gap = 0: x_e = x, the base model exactly.
+/* Effect "backlash": a clearance (band slack, pin clearance) between the
+ * actuator, whose stroke x is measured, and the friction element.
  *
- * This is the play model of the effect interface (the hooks change the
- * element's motion, not its force law); a clearance through which no force
- * at all is transmitted would also need the force to drop in the gap. */
+ * While engaged, the element follows the stroke.  After a reversal its
+ * bristles first unload elastically (the LuGre presliding branch); when
+ * their deflection z reaches zero the connection goes slack: no force is
+ * transmitted (F = 0, z = 0) while the stroke crosses the clearance.  The
+ * element re-engages, from z = 0, once the stroke has travelled `gap` past
+ * the point where it went slack (or comes back to that point).  So each
+ * reversal shows a flat zero-force segment of width gap in the force-stroke
+ * loop, and the loop's reversals are shifted by gap.
+ *
+ * States: [0] engaged (1/0), [1] stroke where the connection went slack,
+ * [2] direction of motion then (±1), [3] the previous z.
+ * gap = 0: every hook returns at once — the base model exactly. */
+#include <math.h>
+
 #include "model/effects/catalogue.h"
 
 static const lf_param_info params[] = {
-    {"gap", "m", 0.0, 0.01, 0.0, 5e-5, 0,
-     "total free play the stroke travels after a reversal before it drives the element"},
+    {"gap", "m", 0.0, 0.01, 0.0, 5e-4, 0,
+     "clearance the stroke crosses, at zero force, after the element unloads at a reversal"},
 };
 
 static void init(const double *p, double *state, const lf_step_input *first)
 {
     (void)p;
-    state[0] = first->x_elem;
+    (void)first;
+    state[0] = 1.0;
+    state[1] = 0.0;
+    state[2] = 0.0;
+    state[3] = 0.0;
 }
 
 static void kinematics(const double *p, double *state, lf_step_input *in)
 {
-    double half = 0.5 * p[0], x = in->x_elem, xe = state[0];
-    if (p[0] == 0.0) {
-        state[0] = x;
+    double s;
+    if (p[0] == 0.0 || state[0] != 0.0)
+        return;
+    /* slack: how far past the slack point, in the direction of motion then */
+    s = (in->x - state[1]) * state[2];
+    if (s >= p[0] || s <= 0.0) {
+        /* contact again within this interval: the element moves only by the
+         * stroke beyond the contact point (sub-sample exact, so the force is
+         * continuous in gap) */
+        double beyond = s >= p[0] ? s - p[0] : s;
+        state[0] = 1.0;
+        state[3] = 0.0;
+        in->v_elem = state[2] * beyond / in->h;
         return;
     }
-    if (xe < x - half)
-        xe = x - half;
-    else if (xe > x + half)
-        xe = x + half;
-    in->v_elem = (xe - state[0]) / in->h;
-    in->x_elem = xe;
-    state[0] = xe;
+    in->v_elem = 0.0;
+}
+
+static void level(const double *p, const double *state, const lf_step_input *in,
+                  lf_step_level *lvl)
+{
+    (void)in;
+    if (p[0] != 0.0 && state[0] == 0.0)
+        lvl->engaged = 0;
+}
+
+static void update(const double *p, double *state, const lf_step_input *in,
+                   const lf_step_output *out)
+{
+    if (p[0] == 0.0 || state[0] == 0.0)
+        return;
+    /* the bristles unloaded through zero: the connection goes slack */
+    if (state[3] != 0.0 && out->z * state[3] <= 0.0 && in->v_elem != 0.0) {
+        /* where in the interval z crossed zero (linear in the interval) */
+        double lam = state[3] / (state[3] - out->z), x0 = in->x - in->v * in->h;
+        state[0] = 0.0;
+        state[1] = x0 + lam * (in->x - x0);
+        state[2] = in->v_elem > 0.0 ? 1.0 : -1.0;
+        state[3] = 0.0;
+        return;
+    }
+    state[3] = out->z;
 }
 
 const lf_effect_type lf_effect_backlash = {
@@ -46,10 +83,10 @@ const lf_effect_type lf_effect_backlash = {
     "backlash",
     "a dead band after each reversal: the friction element re-engages only after the "
     "stroke has travelled a gap",
-    "x_e = clamp(x_e, x - gap/2, x + gap/2),  v_e = dx_e/dt;  the friction element "
-    "sees x_e, v_e",
+    "engaged: the element follows x; after a reversal, when z unloads to 0 the connection "
+    "goes slack: F = 0, z = 0 until x has travelled gap (band slack, pin clearance)",
     "the friction element re-engages only after the stroke has travelled a gap: after each "
-    "reversal the force stays flat over the gap before it reverses, widening the loop",
-    1, params, 1,
-    NULL, init, kinematics, NULL, NULL, NULL, NULL, NULL,
+    "reversal the force sits at zero over the gap before it builds up again",
+    1, params, 4,
+    NULL, init, kinematics, level, NULL, NULL, update, NULL,
 };
