@@ -901,8 +901,21 @@ int lf_fit(const lf_model *m, const lf_history *const *h, size_t nh, const lf_fi
                 extra = 1;
         /* The best start runs to convergence; the others get a short
          * budget and are continued only if they overtake it. */
+        /* the model-free noise floor: once a start reaches it, no other
+         * basin can be materially better, and the remaining starts are
+         * skipped */
+        double floor_ssr = 0.0;
+        for (f = 0; f < nh; f++) {
+            double nf = lf_force_noise_estimate(h[f]);
+            floor_ssr = isfinite(floor_ssr) && isfinite(nf)
+                            ? floor_ssr + nf * nf * (double)lf_history_count(h[f])
+                            : NAN;
+        }
         for (g = 0; g < nch + extra; g++) {
             double u[MAXP];
+            if (g > 0 && any_ok && isfinite(floor_ssr) &&
+                2.0 * best_cost <= 1.05 * 1.05 * floor_ssr)
+                break;
             lf_lsq_problem pb = {c.n, c.nfree, lo, hi, eval_cb, &c};
             lf_lsq_options o2 = lopt;
             lf_error e2;
