@@ -13,6 +13,8 @@
 #include <unistd.h>
 
 #include "common.h"
+#include "lugrefit/diagnose.h"
+#include "lugrefit/effect.h"
 
 #ifndef LUGREFIT_SRC_DATADIR
 #define LUGREFIT_SRC_DATADIR ""
@@ -31,7 +33,10 @@ static void help(void)
            "     with standard errors and which parameters the test cannot determine;\n"
            "  3. replay with the fit (the error falls to the injected force noise);\n"
            "  4. the residual surfaces of the thesis around the fit: SSR against sigma0,\n"
-           "     sigma1 and sigma2, and the Fs-vs map with every local minimum.\n"
+           "     sigma1 and sigma2, and the Fs-vs map with every local minimum;\n"
+           "  5. a test with a hidden effect (datasets/friction-13kip-hot.csv): the base\n"
+           "     fit, where it fails, which effect is missing (ranked, with p-values), the\n"
+           "     refit with that effect, the error falling to the noise floor, adequate.\n"
            "Each step is printed as the lugrefit command that does it.\n\n"
            "  --data DIR   where the datasets are (default: ./datasets, then the\n"
            "               source tree's, then the installed copy; env LUGREFIT_DATA)\n"
@@ -77,6 +82,49 @@ static int run(int (*fn)(int, char **), int argc, char **argv)
     fflush(stdout);
     if (rc != 0)
         fprintf(stderr, "lugrefit: tour: step '%s' failed (exit %d)\n", argv[0], rc);
+    return rc;
+}
+
+/* Runs and prints a diagnosis (as `lugrefit diagnose` would); returns its
+ * verdict's suggested effect in *suggest (static, NULL when none) and
+ * whether it is adequate. */
+static int tour_diagnose(const char *csv, const char *params, char *suggest, size_t size,
+                         int *adequate)
+{
+    tool_data_flags df = {0};
+    lf_history *h = NULL;
+    lf_paramset *ps = NULL;
+    lf_diagnosis *d = NULL;
+    lf_diagnose_options opt;
+    lf_error err = {0};
+    int rc;
+    printf("\n$ lugrefit diagnose %s --params %s\n", csv, params);
+    fflush(stdout);
+    df.quiet = 1;
+    suggest[0] = '\0';
+    *adequate = 0;
+    if (!(ps = tool_params_read(params, &err))) {
+        rc = tool_fail(&err);
+        goto done;
+    }
+    if ((rc = tool_load_history(csv, &df, 1, &h, &err)) != LF_OK) {
+        tool_fail(&err);
+        goto done;
+    }
+    lf_diagnose_default_options(&opt);
+    opt.registry = tool_registry();
+    if ((rc = lf_diagnose(h, ps, &opt, &d, &err)) != LF_OK ||
+        (rc = lf_diagnosis_write_text(stdout, d, csv, &err)) != LF_OK) {
+        tool_fail(&err);
+        goto done;
+    }
+    if (d->suggest)
+        snprintf(suggest, size, "%s", d->suggest);
+    *adequate = d->adequate;
+done:
+    lf_diagnosis_free(d);
+    lf_history_free(h);
+    lf_paramset_free(ps);
     return rc;
 }
 
@@ -190,6 +238,48 @@ int cmd_tour(int argc, char **argv)
                 return rc;
         }
     }
+    printf("\n== 5. A test with something missing: see where the model fails, learn which "
+           "effect is missing, add it ==\n");
+    {
+        char hot[4096], hfit[4096], hfit2[4096], model[128], suggest[64];
+        int adequate;
+        snprintf(hot, sizeof hot, "%s/friction-13kip-hot.csv", data);
+        snprintf(hfit, sizeof hfit, "%s/hot-fit.json", out);
+        snprintf(hfit2, sizeof hfit2, "%s/hot-fit-extended.json", out);
+        if (access(hot, R_OK) != 0) {
+            printf("(friction-13kip-hot.csv not found beside the datasets; skipped)\n");
+            goto end;
+        }
+        printf("(datasets/README.md says what is hidden in this test; the diagnosis does not "
+               "read it)\n");
+        {
+            char *a[] = {"fit", hot, "-o", hfit, "--quiet", NULL};
+            if ((rc = run(cmd_fit, 5, a)) != 0)
+                return rc;
+        }
+        if ((rc = tour_diagnose(hot, hfit, suggest, sizeof suggest, &adequate)) != 0)
+            return rc;
+        if (!suggest[0]) {
+            printf("\nThe diagnosis proposes nothing to add%s.\n",
+                   adequate ? ": the base model is adequate" : "");
+            goto end;
+        }
+        snprintf(model, sizeof model, "lugre+%s", suggest);
+        {
+            char *a[] = {"fit", hot, "--model", model, "--start", hfit, "-o", hfit2, "--quiet",
+                         NULL};
+            if ((rc = run(cmd_fit, 9, a)) != 0)
+                return rc;
+        }
+        {
+            char *a[] = {"compare", hot, "--params", hfit, "--params", hfit2, "--quiet", NULL};
+            if ((rc = run(cmd_compare, 7, a)) != 0)
+                return rc;
+        }
+        if ((rc = tour_diagnose(hot, hfit2, suggest, sizeof suggest, &adequate)) != 0)
+            return rc;
+    }
+end:
     printf("\nFigures and tables are in %s/.\n", out);
     return 0;
 }

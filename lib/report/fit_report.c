@@ -1268,7 +1268,10 @@ static int compare_text(FILE *fp, const lf_history *h, const lf_compare_stats *s
             nm = shown;
         }
         if (strlen(nm) > colw) {
-            snprintf(shown, sizeof shown, "...%s", nm + strlen(nm) - (colw - 3));
+            /* the tail of the name; nm may point into `shown` itself */
+            char tail[sizeof shown];
+            snprintf(tail, sizeof tail, "%s", nm + strlen(nm) - (colw - 3));
+            snprintf(shown, sizeof shown, "...%.*s", (int)(sizeof shown - 4), tail);
             nm = shown;
         }
         fprintf(fp, "  %*s ", (int)colw, nm);

@@ -67,10 +67,12 @@ static void update(const double *p, double *state, const lf_step_input *in,
         return;
     /* the bristles unloaded through zero: the connection goes slack */
     if (state[3] != 0.0 && out->z * state[3] <= 0.0 && in->v_elem != 0.0) {
-        /* where in the interval z crossed zero (linear in the interval) */
-        double lam = state[3] / (state[3] - out->z), x0 = in->x - in->v * in->h;
+        /* the element was driven over this whole interval, so the slack
+         * begins where it is now (counting the stroke after the crossing
+         * into the gap as well would move it twice, and the force would
+         * jump as the gap goes to zero) */
         state[0] = 0.0;
-        state[1] = x0 + lam * (in->x - x0);
+        state[1] = in->x;
         state[2] = in->v_elem > 0.0 ? 1.0 : -1.0;
         state[3] = 0.0;
         return;
