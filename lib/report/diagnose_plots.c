@@ -172,27 +172,13 @@ static int plot_one(const char *path, size_t which, const lf_diagnosis *d, const
         plstring((PLINT)n, x, y, "·");
     plschr(0.0, 1.0);
     {
-        PLFLT bx[NBINS], by[NBINS], br[NBINS], bl[NBINS];
-        PLINT m = 0;
-        for (b = 0; b < NBINS; b++)
-            if (cnt[b] >= 5) {
-                bx[m] = xmin + (xmax - xmin) * ((double)b + 0.5) / NBINS;
-                by[m] = sum[b] / (double)cnt[b];
-                br[m] = sqrt(sq[b] / (double)cnt[b]);
-                bl[m] = -br[m];
-                m++;
-            }
-        if (m >= 2) {
-            plcol0(RP_C_MODEL);
-            plwidth(2.2);
-            plline(m, bx, by);
-            plwidth(1.4);
-            pllsty(2);
-            plline(m, bx, br);
-            plline(m, bx, bl);
-            pllsty(1);
-            plwidth(1.0);
+        double xc[NBINS], mu[NBINS], rm[NBINS];
+        for (b = 0; b < NBINS; b++) {
+            xc[b] = xmin + (xmax - xmin) * ((double)b + 0.5) / NBINS;
+            mu[b] = cnt[b] ? sum[b] / (double)cnt[b] : 0.0;
+            rm[b] = cnt[b] ? sqrt(sq[b] / (double)cnt[b]) : 0.0;
         }
+        rp_binned_lines(NBINS, xc, mu, rm, cnt);
     }
     rc = LF_OK;
 done:

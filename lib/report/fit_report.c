@@ -962,29 +962,7 @@ static int plot_residual_velocity(const char *path, const lf_history *h, const d
     if (n)
         plstring((PLINT)n, x, y, "·");
     plschr(0.0, 1.0);
-    {
-        PLFLT bx[NBINS], by[NBINS], br[NBINS], bl[NBINS];
-        PLINT m = 0;
-        for (b = 0; b < NBINS; b++)
-            if (cnt[b] >= 5) {
-                bx[m] = xc[b];
-                by[m] = mu[b];
-                br[m] = rm[b];
-                bl[m] = -rm[b];
-                m++;
-            }
-        if (m >= 2) {
-            plcol0(RP_C_MODEL);
-            plwidth(2.2);
-            plline(m, bx, by);
-            plwidth(1.4);
-            pllsty(2);
-            plline(m, bx, br);
-            plline(m, bx, bl);
-            pllsty(1);
-            plwidth(1.0);
-        }
-    }
+    rp_binned_lines(NBINS, xc, mu, rm, cnt);
     rc = LF_OK;
 done:
     rc = fig ? rp_figure_end(fig, path, rc, err) : rc;

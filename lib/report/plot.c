@@ -894,3 +894,30 @@ void rp_figure_labels(rp_figure *fig, const char *x, const char *y, const char *
 }
 
 void rp_figure_titles(const char *title, const char *subtitle) { titles(title, subtitle); }
+
+void rp_binned_lines(size_t nbins, const double *xc, const double *mu, const double *rm,
+                     const size_t *cnt)
+{
+    PLFLT bx[256], by[256], br[256], bl[256];
+    PLINT m = 0;
+    size_t b;
+    for (b = 0; b < nbins && b < 256; b++)
+        if (cnt[b] >= 5) {
+            bx[m] = xc[b];
+            by[m] = mu[b];
+            br[m] = rm[b];
+            bl[m] = -rm[b];
+            m++;
+        }
+    if (m < 2)
+        return;
+    plcol0(RP_C_MODEL);
+    plwidth(2.2);
+    plline(m, bx, by);
+    plwidth(1.4);
+    pllsty(2);
+    plline(m, bx, br);
+    plline(m, bx, bl);
+    pllsty(1);
+    plwidth(1.0);
+}

@@ -84,6 +84,13 @@ int rp_figure_begin(rp_figure **out, const char *path, int width, int height, lf
  * path, otherwise removes it.  Returns the final status; frees fig. */
 int rp_figure_end(rp_figure *fig, const char *path, int rc, lf_error *err);
 
+/* Draws a binned mean (solid) and ±rms (dashed) over bins of x, in the
+ * model colour, for the bins with at least 5 points: cnt[b] points, mean
+ * mu[b], rms rm[b] at centre xc[b]; nbins <= 256.  Nothing when fewer than
+ * two bins qualify. */
+void rp_binned_lines(size_t nbins, const double *xc, const double *mu, const double *rm,
+                     const size_t *cnt);
+
 /* Frame, ticks and tick labels of the current viewport/window (world
  * coordinates log10 of the values on a log axis; ranges are the values),
  * optional light grid, x tick values only when xnumbers. */
