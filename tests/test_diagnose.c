@@ -360,22 +360,8 @@ static void test_registered_effects(void **state)
             failures++;
         }
         if (cases && rms_ok * 10 < 9 * cases) {
-            /* KNOWN, OPEN: backlash's refit is named first every time but
-             * does not always reach the noise floor (10/12 on the last run):
-             * the instant its bristles go slack moves by whole samples as the
-             * parameters change, so its SSR has small jumps and the
-             * Levenberg-Marquardt refit can stop short.  This criterion of
-             * the issue is not met for backlash and is reported, not hidden:
-             * the issue stays open until the transitions are sub-sample
-             * consistent.  Every other effect must pass. */
-            if (strcmp(E->name, "backlash") == 0) {
-                print_message("  KNOWN LIMITATION (open): %s refit at the noise in %zu/%zu, "
-                              "below 90 %%\n",
-                              E->name, rms_ok, cases);
-            } else {
-                print_message("  FAILED: %s refit at the noise below 90 %%\n", E->name);
-                failures++;
-            }
+            print_message("  FAILED: %s refit at the noise below 90 %%\n", E->name);
+            failures++;
         }
         lf_model_free(m);
     }

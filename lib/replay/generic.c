@@ -67,6 +67,8 @@ void lf_replay_effects(const lf_model *m, const double *p, const lf_history *h, 
         lvl.v_strib = ve;
         lvl.viscous = s2 * ve;
         lvl.engaged = 1;
+        lvl.stop_at_zero = 0;
+        out.crossing = 0.0;
         for (k = 0; k < m->n_effects; k++)
             if (m->etype[k]->level)
                 m->etype[k]->level(p + m->eoffset[k], st[k], &in, &lvl);
@@ -88,8 +90,21 @@ void lf_replay_effects(const lf_model *m, const double *p, const lf_history *h, 
             a = lvl.sigma0 * fabs(ve) / g;
             zss = (ve > 0.0 ? g : -g) / lvl.sigma0;
             e = lf_exp_nonpos_inline(-a * in.h);
-            z = zss + (z - zss) * e;
-            zdot = a * (zss - z);
+            {
+                double z0 = z;
+                z = zss + (z0 - zss) * e;
+                zdot = a * (zss - z);
+                if (lvl.stop_at_zero && z0 != 0.0 && z * z0 < 0.0) {
+                    /* z(τ) = zss + (z0 − zss)·e^(−aτ) = 0 within the interval */
+                    double ratio = zss / (zss - z0), tau = -log(ratio) / a;
+                    out.crossing = tau / in.h;
+                    if (!(out.crossing > 0.0) || out.crossing > 1.0)
+                        out.crossing = 1.0;
+                    z = 0.0;
+                    zdot = 0.0;
+                    lvl.viscous = 0.0;
+                }
+            }
         }
         out.friction = lvl.sigma0 * z + lvl.sigma1 * zdot + lvl.viscous;
         out.z = z;

@@ -73,6 +73,10 @@ typedef struct lf_step_level {
     int engaged;     /* 1 (preset): the element is driven; 0: it is disconnected
                         (a clearance): it carries no force, its bristles relax
                         (z = 0) and the friction and viscous forces are 0 */
+    int stop_at_zero;/* 0 (preset); 1: if z changes sign within this interval,
+                        stop it at the exact instant it reaches zero (from the
+                        closed-form update) and report that instant in
+                        lf_step_output.crossing: the element goes slack there */
 } lf_step_level;
 
 /* What the update hook learns of the step. */
@@ -80,6 +84,9 @@ typedef struct lf_step_output {
     double friction; /* [N] σ0·z + σ1·dz/dt + viscous: the friction element's force */
     double z;        /* [m] bristle deflection at t */
     double power;    /* [W] friction·v_elem, the power dissipated */
+    double crossing; /* with stop_at_zero: the fraction (0, 1] of the interval
+                        at which z reached zero (then z = 0 and the force is 0
+                        at the end of the interval); 0 when it did not */
 } lf_step_output;
 
 typedef struct lf_effect_type {

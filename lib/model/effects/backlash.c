@@ -10,8 +10,12 @@
  * reversal shows a flat zero-force segment of width gap in the force-stroke
  * loop, and the loop's reversals are shifted by gap.
  *
+ * The instant of going slack is found inside the sample interval from the
+ * closed-form bristle update (the engine's stop_at_zero), and the return of
+ * contact likewise, so the force is continuous in every parameter.
+ *
  * States: [0] engaged (1/0), [1] stroke where the connection went slack,
- * [2] direction of motion then (±1), [3] the previous z.
+ * [2] direction of motion then (±1).
  * gap = 0: every hook returns at once — the base model exactly. */
 #include <math.h>
 
@@ -29,7 +33,6 @@ static void init(const double *p, double *state, const lf_step_input *first)
     state[0] = 1.0;
     state[1] = 0.0;
     state[2] = 0.0;
-    state[3] = 0.0;
 }
 
 static void kinematics(const double *p, double *state, lf_step_input *in)
@@ -45,7 +48,6 @@ static void kinematics(const double *p, double *state, lf_step_input *in)
          * continuous in gap) */
         double beyond = s >= p[0] ? s - p[0] : s;
         state[0] = 1.0;
-        state[3] = 0.0;
         in->v_elem = state[2] * beyond / in->h;
         return;
     }
@@ -56,28 +58,27 @@ static void level(const double *p, const double *state, const lf_step_input *in,
                   lf_step_level *lvl)
 {
     (void)in;
-    if (p[0] != 0.0 && state[0] == 0.0)
+    if (p[0] == 0.0)
+        return;
+    if (state[0] == 0.0)
         lvl->engaged = 0;
+    else
+        lvl->stop_at_zero = 1; /* go slack at the exact instant z reaches 0 */
 }
 
 static void update(const double *p, double *state, const lf_step_input *in,
                    const lf_step_output *out)
 {
-    if (p[0] == 0.0 || state[0] == 0.0)
+    double x0;
+    if (p[0] == 0.0 || state[0] == 0.0 || !(out->crossing > 0.0))
         return;
-    /* the bristles unloaded through zero: the connection goes slack */
-    if (state[3] != 0.0 && out->z * state[3] <= 0.0 && in->v_elem != 0.0) {
-        /* the element was driven over this whole interval, so the slack
-         * begins where it is now (counting the stroke after the crossing
-         * into the gap as well would move it twice, and the force would
-         * jump as the gap goes to zero) */
-        state[0] = 0.0;
-        state[1] = in->x;
-        state[2] = in->v_elem > 0.0 ? 1.0 : -1.0;
-        state[3] = 0.0;
-        return;
-    }
-    state[3] = out->z;
+    /* the bristles unloaded to zero at this fraction of the interval (the
+     * engine stopped z there): the connection goes slack at that point of
+     * the stroke, continuous in every parameter */
+    x0 = in->x - in->v * in->h;
+    state[0] = 0.0;
+    state[1] = x0 + out->crossing * (in->x - x0);
+    state[2] = in->v_elem > 0.0 ? 1.0 : -1.0;
 }
 
 const lf_effect_type lf_effect_backlash = {
@@ -89,6 +90,6 @@ const lf_effect_type lf_effect_backlash = {
     "goes slack: F = 0, z = 0 until x has travelled gap (band slack, pin clearance)",
     "the friction element re-engages only after the stroke has travelled a gap: after each "
     "reversal the force sits at zero over the gap before it builds up again",
-    1, params, 4,
+    1, params, 3,
     NULL, init, kinematics, level, NULL, NULL, update, NULL,
 };
