@@ -723,6 +723,67 @@ static void test_arguments(void **state)
     lf_model_free(m);
 }
 
+/* ---- (d) sigma1-velocity on the test designed for sigma1 ----------------- */
+
+/* On the four stroke programs above, a micro-damping that fades with
+ * velocity is absorbed by the base fit (it lowers σ1): no strength raises
+ * the base rms by 10 %.  It shows on the test that excites σ1 — the thesis
+ * history plus a 20 µm, 20 Hz dither (inside the presliding range) at
+ * 1 kHz — with a stiff micro-damping, σ1 = 2e6 N·s/m.  There the criterion
+ * holds as for the other effects: named first, refit at the noise. */
+static void test_sigma1_velocity_on_the_designed_test(void **state)
+{
+    static const double ivs[2] = {300.0, 1000.0};
+    const double noise = 266.0;
+    lf_model *base = lf_model_alloc("lugre", NULL), *m = lf_model_alloc("lugre+sigma1-velocity", NULL);
+    size_t hits = 0, ok = 0, cases = 0, k, seed;
+    (void)state;
+    assert_non_null(m);
+    for (seed = 1; seed <= 3; seed++)
+        for (k = 0; k < 2; k++) {
+            double p[LF_P_NBASE + 1] = {1.5762e9, 2.0e6, 1.7513e5, 53240.0, 62275.0, 3.048e-3,
+                                        ivs[k]};
+            lf_synth_options so;
+            lf_history *h;
+            const lf_history *hs[1];
+            lf_fit_result *fr = NULL;
+            lf_diagnosis *d = NULL;
+            lf_synth_default_options(&so);
+            so.duration = 30.0;
+            so.rate = 1000.0;
+            so.force_noise = noise;
+            so.dither_amplitude = 20e-6;
+            so.dither_frequency = 20.0;
+            so.seed = 100 + seed;
+            h = lf_synth_make(m, p, &so, NULL, NULL);
+            assert_non_null(h);
+            hs[0] = h;
+            assert_int_equal(lf_fit(base, hs, 1, NULL, &fr, NULL), LF_OK);
+            assert_int_equal(lf_diagnose(h, fr->params, NULL, &d, NULL), LF_OK);
+            if (d->rms_over_noise >= 1.1 && d->rms_over_noise <= 10.0) {
+                cases++;
+                if (d->ncand && strcmp(d->cand[0].effect, "sigma1-velocity") == 0) {
+                    hits++;
+                    ok += fabs(d->cand[0].predicted_rms / d->noise_estimate - 1.0) <= 0.10;
+                }
+            }
+            print_message("  sigma1-velocity, inv_vd %g, seed %zu: base rms/noise %.3f, first %s, "
+                          "refit rms %.1f N (noise %.1f N)\n",
+                          ivs[k], seed, d->rms_over_noise, d->ncand ? d->cand[0].effect : "-",
+                          d->ncand ? d->cand[0].predicted_rms : NAN, d->noise_estimate);
+            lf_diagnosis_free(d);
+            lf_fit_result_free(fr);
+            lf_history_free(h);
+        }
+    print_message("  sigma1-velocity (designed test): named %zu/%zu, refit at the noise %zu/%zu\n",
+                  hits, cases, ok, cases);
+    assert_true(cases >= 5);
+    assert_true(hits * 10 >= 9 * cases);
+    assert_true(ok * 10 >= 9 * cases);
+    lf_model_free(m);
+    lf_model_free(base);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -732,6 +793,7 @@ int main(void)
         cmocka_unit_test(test_no_effect),
         cmocka_unit_test(test_other_forms),
         cmocka_unit_test(test_registered_effects),
+        cmocka_unit_test(test_sigma1_velocity_on_the_designed_test),
     };
     if (getenv("LF_TEST_FILTER")) /* e.g. LF_TEST_FILTER=test_data* */
         cmocka_set_test_filter(getenv("LF_TEST_FILTER"));
