@@ -795,9 +795,10 @@ static void test_sigma1_velocity_on_the_designed_test(void **state)
                     ok += fabs(d->cand[0].predicted_rms / d->noise_estimate - 1.0) <= 0.10;
                 }
             }
-            print_message("  sigma1-velocity, inv_vd %g, seed %zu: base rms/noise %.3f, first %s, "
-                          "refit rms %.1f N (noise %.1f N)\n",
+            print_message("  sigma1-velocity, inv_vd %g, seed %zu: base rms/noise %.3f, first %s "
+                          "(%.4g), refit rms %.1f N (noise %.1f N)\n",
                           ivs[k], seed, d->rms_over_noise, d->ncand ? d->cand[0].effect : "-",
+                          d->ncand ? d->cand[0].value[0] : NAN,
                           d->ncand ? d->cand[0].predicted_rms : NAN, d->noise_estimate);
             lf_diagnosis_free(d);
             lf_fit_result_free(fr);
@@ -855,6 +856,9 @@ static void test_between_and_transducer(void **state)
     assert_non_null(strstr(d->verdict_text, "between-sample assumption"));
     c = find_cand(d, "sensor-delay", NULL);
     assert_non_null(c);
+    print_message("  ... its sensor-delay: %s%s (delay %.3g ms, sample interval 5 ms)\n",
+                  c->significant ? "significant" : "not significant",
+                  c->ambiguous ? ", ambiguous" : "", 1e3 * c->value[0]);
     if (c->significant) {
         assert_true(c->ambiguous);
         assert_false(c->material);
