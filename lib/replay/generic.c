@@ -33,8 +33,7 @@ typedef struct engine {
     const lf_model *m;
     const double *p;
     int smooth;
-    double st[LF_MODEL_MAX_EFFECTS][LF_EFFECT_MAX_STATES];
-    double z;
+    lf_step_state s;     /* z, the effects' states, the slack rule's mark */
     lf_step_output prev; /* the previous step's output (the smooth predictor) */
     int has_kin;         /* an effect changes the kinematics */
     int has_update;      /* an effect has slow states it updates */
@@ -44,16 +43,15 @@ typedef struct engine {
     double cg0, cg1;
     double crossed; /* the last smooth step stopped z at this fraction of its
                        displacement (a clearance went slack); 0 if not */
-    int loaded;     /* |z| has exceeded LF_SLACK_LOAD·g/σ0 once */
 } engine;
 
 /* May a zero crossing of z, from z0, make a clearance go slack?  Marks the
  * element loaded once |z0| has exceeded the threshold. */
-static int may_unload(engine *g, double z0, double gg, double sigma0)
+static int may_unload(lf_step_state *s, double z0, double gg, double sigma0)
 {
-    if (!g->loaded && fabs(z0) > LF_SLACK_LOAD * gg / sigma0)
-        g->loaded = 1;
-    return g->loaded;
+    if (!s->loaded && fabs(z0) > LF_SLACK_LOAD * gg / sigma0)
+        s->loaded = 1;
+    return s->loaded;
 }
 
 static double accel_at(const lf_history *h, size_t i)
@@ -67,11 +65,9 @@ static double accel_at(const lf_history *h, size_t i)
     return accel_at(h, i - 1);
 }
 
-static void levels(const engine *g, const double (*st)[LF_EFFECT_MAX_STATES],
+static void levels(const lf_model *m, const double *p, const double (*st)[LF_EFFECT_MAX_STATES],
                    const lf_step_input *in, lf_step_level *lvl)
 {
-    const lf_model *m = g->m;
-    const double *p = g->p;
     size_t k;
     lvl->sigma0 = p[LF_P_SIGMA0];
     lvl->sigma1 = p[LF_P_SIGMA1];
@@ -100,62 +96,74 @@ static double stribeck(const lf_step_level *lvl)
     return g > 0.0 ? g : 1e-300; /* a level driven to zero by an effect: no friction */
 }
 
-static double outputs(const engine *g, const lf_step_input *in)
+static double outputs(const lf_model *m, const double *p,
+                      const double (*st)[LF_EFFECT_MAX_STATES], const lf_step_input *in)
 {
-    const lf_model *m = g->m;
     double F = 0.0;
     size_t k;
     for (k = 0; k < m->n_effects; k++)
         if (m->etype[k]->output)
-            F += m->etype[k]->output(g->p + m->eoffset[k], g->st[k], in);
+            F += m->etype[k]->output(p + m->eoffset[k], st[k], in);
     return F;
 }
 
-static void updates(engine *g, double (*st)[LF_EFFECT_MAX_STATES], const lf_step_input *in,
-                    const lf_step_output *out)
+static void updates(const lf_model *m, const double *p, double (*st)[LF_EFFECT_MAX_STATES],
+                    const lf_step_input *in, const lf_step_output *out)
 {
-    const lf_model *m = g->m;
     size_t k;
     for (k = 0; k < m->n_effects; k++)
         if (m->etype[k]->update)
-            m->etype[k]->update(g->p + m->eoffset[k], st[k], in, out);
+            m->etype[k]->update(p + m->eoffset[k], st[k], in, out);
 }
 
-static void kinematics_on(engine *g, double (*st)[LF_EFFECT_MAX_STATES], lf_step_input *in)
+static void kinematics(const lf_model *m, const double *p, double (*st)[LF_EFFECT_MAX_STATES],
+                       lf_step_input *in)
 {
-    const lf_model *m = g->m;
     size_t k;
     for (k = 0; k < m->n_effects; k++)
         if (m->etype[k]->kinematics)
-            m->etype[k]->kinematics(g->p + m->eoffset[k], st[k], in);
+            m->etype[k]->kinematics(p + m->eoffset[k], st[k], in);
 }
 
-static void kinematics(engine *g, lf_step_input *in) { kinematics_on(g, g->st, in); }
+#define CST(st) ((const double(*)[LF_EFFECT_MAX_STATES])(st))
+
+double lf_step_start(const lf_model *m, const double *p, lf_step_state *s, lf_step_input *in)
+{
+    size_t k;
+    memset(s, 0, sizeof *s);
+    in->x_elem = in->x;
+    in->v_elem = in->v;
+    for (k = 0; k < m->n_effects; k++)
+        if (m->etype[k]->init)
+            m->etype[k]->init(p + m->eoffset[k], s->st[k], in);
+    return outputs(m, p, CST(s->st), in);
+}
 
 /* One step of the linear model over the piece `in` (t, h, x, v, a, volt
  * set): the exact zero-order hold.  Returns the force at its end. */
-static double step_linear(engine *g, lf_step_input *in)
+double lf_step_advance(const lf_model *m, const double *p, lf_step_state *s, lf_step_input *in,
+                       double *zout)
 {
     lf_step_level lvl;
     lf_step_output out;
     double ve, zdot = 0.0, F;
     in->x_elem = in->x;
     in->v_elem = in->v;
-    kinematics(g, in);
+    kinematics(m, p, s->st, in);
     ve = in->v_elem;
-    levels(g, (const double(*)[LF_EFFECT_MAX_STATES])g->st, in, &lvl);
+    levels(m, p, CST(s->st), in, &lvl);
     out.crossing = 0.0;
     if (!lvl.engaged) {
         /* disconnected: no force holds the bristles, they relax */
-        g->z = 0.0;
+        s->z = 0.0;
         lvl.viscous = 0.0;
     } else if (ve != 0.0) {
         double gg = stribeck(&lvl), a = lvl.sigma0 * fabs(ve) / gg;
         double zss = (ve > 0.0 ? gg : -gg) / lvl.sigma0, e = lf_exp_nonpos_inline(-a * in->h);
-        double z0 = g->z;
-        g->z = zss + (z0 - zss) * e;
-        zdot = a * (zss - g->z);
-        if (lvl.stop_at_zero && may_unload(g, z0, gg, lvl.sigma0) && g->z * z0 < 0.0) {
+        double z0 = s->z;
+        s->z = zss + (z0 - zss) * e;
+        zdot = a * (zss - s->z);
+        if (lvl.stop_at_zero && may_unload(s, z0, gg, lvl.sigma0) && s->z * z0 < 0.0) {
             /* unloading from a load (not from a deflection of the size of a
              * spline's wiggle at a start from rest): z(τ) = zss + (z0 −
              * zss)·e^(−aτ) = 0 within the interval */
@@ -163,16 +171,18 @@ static double step_linear(engine *g, lf_step_input *in)
             out.crossing = tau / in->h;
             if (!(out.crossing > 0.0) || out.crossing > 1.0)
                 out.crossing = 1.0;
-            g->z = 0.0;
+            s->z = 0.0;
             zdot = 0.0;
             lvl.viscous = 0.0;
         }
     }
-    out.friction = lvl.sigma0 * g->z + lvl.sigma1 * zdot + lvl.viscous;
-    out.z = g->z;
+    out.friction = lvl.sigma0 * s->z + lvl.sigma1 * zdot + lvl.viscous;
+    out.z = s->z;
     out.power = out.friction * ve;
-    F = out.friction + outputs(g, in);
-    updates(g, g->st, in, &out);
+    F = out.friction + outputs(m, p, CST(s->st), in);
+    updates(m, p, s->st, in, &out);
+    if (zout)
+        *zout = s->z;
     return F;
 }
 
@@ -229,7 +239,7 @@ static double step_smooth(engine *g, lf_step_input *in, double va, double vb)
     in->x_elem = in->x;
     in->v_elem = in->v;
     if (g->has_kin)
-        kinematics(g, in);
+        kinematics(g->m, g->p, g->s.st, in);
     ve = in->v_elem;
     /* the end probe: the element's velocity there is what the kinematics
      * hooks say for a vanishing step at that instant (on a copy of the
@@ -241,28 +251,28 @@ static double step_smooth(engine *g, lf_step_input *in, double va, double vb)
     ib.v = vb;
     ib.x_elem = in->x;
     ib.v_elem = vb;
-    const size_t nst = g->m->n_effects * sizeof g->st[0]; /* the states in use */
+    const size_t nst = g->m->n_effects * sizeof g->s.st[0]; /* the states in use */
     if (g->has_kin || g->has_update)
-        memcpy(pred, g->st, nst);
+        memcpy(pred, g->s.st, nst);
     if (g->has_kin) {
-        kinematics_on(g, pred, &ib);
+        kinematics(g->m, g->p, pred, &ib);
         ib.x_elem = in->x_elem;
-        memcpy(pred, g->st, nst);
+        memcpy(pred, g->s.st, nst);
     }
     if (g->has_update)
-        updates(g, pred, in, &g->prev);
-    levels(g, (const double(*)[LF_EFFECT_MAX_STATES])(g->has_update ? pred : g->st), &ib, &lb);
+        updates(g->m, g->p, pred, in, &g->prev);
+    levels(g->m, g->p, CST(g->has_update ? pred : g->s.st), &ib, &lb);
     gb = stribeck(&lb);
     /* did the element move all the piece (else: contact inside it, its
      * level at the end holds over the part it moved) */
     whole = ve == in->v;
     out.crossing = 0.0;
     if (!lb.engaged) {
-        g->z = 0.0;
+        g->s.z = 0.0;
     } else {
         int crossed = 0;
         if (ve != 0.0) {
-            double S = fabs(ve) * in->h, sg = ve > 0.0 ? 1.0 : -1.0, ga, e, c, z0 = g->z;
+            double S = fabs(ve) * in->h, sg = ve > 0.0 ? 1.0 : -1.0, ga, e, c, z0 = g->s.z;
             if (!whole) {
                 ga = gb;
             } else if (g->start_ok && g->start_v == va) {
@@ -275,30 +285,30 @@ static double step_smooth(engine *g, lf_step_input *in, double va, double vb)
                 ia.x = in->x - in->v * in->h;
                 ia.x_elem = in->x_elem - ve * in->h;
                 ia.v = ia.v_elem = va;
-                levels(g, (const double(*)[LF_EFFECT_MAX_STATES])g->st, &ia, &la);
+                levels(g->m, g->p, CST(g->s.st), &ia, &la);
                 ga = stribeck(&la);
             }
             lf_bt_piece(lb.sigma0, ga, gb, S, sg, &e, &c, NULL);
-            g->z = e * z0 + c;
-            if (lb.stop_at_zero && may_unload(g, z0, ga, lb.sigma0) && g->z * z0 < 0.0) {
+            g->s.z = e * z0 + c;
+            if (lb.stop_at_zero && may_unload(&g->s, z0, ga, lb.sigma0) && g->s.z * z0 < 0.0) {
                 /* L̄ = 1/(σ0·ρ), ρ the mean of 1/g at the ends (between.h) */
                 out.crossing = crossing_fraction(z0, sg * ga / lb.sigma0, sg * gb / lb.sigma0,
                                                  2.0 / (lb.sigma0 * (1.0 / ga + 1.0 / gb)), S);
-                g->z = 0.0;
+                g->s.z = 0.0;
                 crossed = 1;
             }
         }
         if (!crossed) {
             double vbe = ib.v_elem;
-            double zdot = vbe - lb.sigma0 * fabs(vbe) * g->z / gb;
-            fr = lb.sigma0 * g->z + lb.sigma1 * zdot + lb.viscous;
+            double zdot = vbe - lb.sigma0 * fabs(vbe) * g->s.z / gb;
+            fr = lb.sigma0 * g->s.z + lb.sigma1 * zdot + lb.viscous;
         }
     }
     out.friction = fr;
-    out.z = g->z;
+    out.z = g->s.z;
     out.power = fr * ve;
-    F = fr + outputs(g, &ib);
-    updates(g, g->st, in, &out);
+    F = fr + outputs(g->m, g->p, CST(g->s.st), &ib);
+    updates(g->m, g->p, g->s.st, in, &out);
     g->crossed = out.crossing;
     g->prev = out;
     g->prev.crossing = 0.0; /* the predictor advances the continuous states only */
@@ -326,15 +336,16 @@ static double total_lag(const lf_model *m, const double *p)
 static double first_force(engine *g, const lf_history *h, lf_step_input *in)
 {
     if (!g->smooth) {
-        return g->p[LF_P_SIGMA2] * h->v[0] + outputs(g, in);
+        return g->p[LF_P_SIGMA2] * h->v[0] + outputs(g->m, g->p, CST(g->s.st), in);
     } else {
         lf_step_level lvl;
         lf_step_input ib = *in;
         double u0 = h->u[0];
         ib.h = PROBE * in->h;
         ib.v = ib.v_elem = u0;
-        levels(g, (const double(*)[LF_EFFECT_MAX_STATES])g->st, &ib, &lvl);
-        return (lvl.engaged ? lvl.sigma1 * u0 + lvl.viscous : 0.0) + outputs(g, &ib);
+        levels(g->m, g->p, CST(g->s.st), &ib, &lvl);
+        return (lvl.engaged ? lvl.sigma1 * u0 + lvl.viscous : 0.0) +
+               outputs(g->m, g->p, CST(g->s.st), &ib);
     }
 }
 
@@ -400,9 +411,9 @@ static double run_smooth(engine *g, const lf_history *h, size_t i, const lf_bt_q
             unsigned k, msub = mm + run;
             double sa = b[j], vprev = va, xprev = xa;
             if (run == 1) {
-                z_m = g->z;
+                z_m = g->s.z;
                 F_m = F;
-                memcpy(st_m, g->st, sizeof st_m);
+                memcpy(st_m, g->s.st, sizeof st_m);
                 *g = save;
             }
             for (k = 1; k <= msub; k++) {
@@ -437,15 +448,15 @@ static double run_smooth(engine *g, const lf_history *h, size_t i, const lf_bt_q
             /* the blend of the two counts (between.h); an effect that
              * changes the kinematics has discrete states (a clearance
              * engaged or not): it keeps those of the heavier run */
-            size_t e, s;
-            g->z = z_m + w * (g->z - z_m);
+            size_t e, c;
+            g->s.z = z_m + w * (g->s.z - z_m);
             F = F_m + w * (F - F_m);
             for (e = 0; e < g->m->n_effects; e++)
-                for (s = 0; s < LF_EFFECT_MAX_STATES; s++) {
+                for (c = 0; c < LF_EFFECT_MAX_STATES; c++) {
                     if (!discrete[e])
-                        g->st[e][s] = st_m[e][s] + w * (g->st[e][s] - st_m[e][s]);
+                        g->s.st[e][c] = st_m[e][c] + w * (g->s.st[e][c] - st_m[e][c]);
                     else if (w < 0.5)
-                        g->st[e][s] = st_m[e][s];
+                        g->s.st[e][c] = st_m[e][c];
                 }
         }
     }
@@ -465,7 +476,7 @@ static double run_linear(engine *g, const lf_history *h, size_t i, double s_lo, 
     in.v = h->v[i];
     in.a = accel_at(h, i);
     in.volt = h->volt ? h->volt[i] : NAN;
-    return step_linear(g, &in);
+    return lf_step_advance(g->m, g->p, &g->s, &in, NULL);
 }
 
 void lf_replay_effects(const lf_model *m, const double *p, const lf_history *h,
@@ -485,8 +496,8 @@ void lf_replay_effects(const lf_model *m, const double *p, const lf_history *h,
     memset(&in, 0, sizeof in);
     in.t = in.t0 = h->t[0];
     in.h = h->n > 1 ? h->t[1] - h->t[0] : 1.0;
-    in.x = in.x_elem = h->x[0];
-    in.v = in.v_elem = g.smooth ? h->u[0] : 0.0;
+    in.x = h->x[0];
+    in.v = g.smooth ? h->u[0] : 0.0;
     in.volt = h->volt ? h->volt[0] : NAN;
     in.a = h->n > 2 ? accel_at(h, 1) : 0.0;
     if (g.smooth && h->n > 1) {
@@ -494,9 +505,8 @@ void lf_replay_effects(const lf_model *m, const double *p, const lf_history *h,
         lf_bt_quad_make(&q, h->u[0], h->u[1], h->v[1], h->t[1] - h->t[0]);
         in.a = lf_bt_acc(&q, 0.0);
     }
+    lf_step_start(m, p, &g.s, &in); /* its force: first_force */
     for (k = 0; k < m->n_effects; k++) {
-        if (m->etype[k]->init)
-            m->etype[k]->init(p + m->eoffset[k], g.st[k], &in);
         discrete[k] = m->etype[k]->kinematics != NULL; /* a clearance's states */
         g.has_kin |= discrete[k];
         g.has_update |= m->etype[k]->update != NULL;
@@ -545,7 +555,7 @@ void lf_replay_effects(const lf_model *m, const double *p, const lf_history *h,
         }
         Flast = F;
         if (zout)
-            zout[i] = g.z;
+            zout[i] = g.s.z;
     }
     while (jo < h->n)
         force[jo++] = Flast;
