@@ -17,7 +17,7 @@ static void help(void)
            "  batched_ns_per_sample_per_set  a batch of parameter sets (a grid scan),\n"
            "                                 wall time per sample per set, all threads\n"
            "  jacobian_ns_per_sample         force and its six parameter sensitivities\n"
-           "  linear_*                       the same three with --between linear (the\n"
+           "  linear_*                       the same four with --between linear (the\n"
            "                                 figures above use the default, smooth)\n"
            "  fit_seconds                    lf_fit with no start file (grid + Ceres),\n"
            "                                 in-process; the whole-process figure comes\n"
@@ -74,12 +74,13 @@ int cmd_bench(int argc, char **argv)
                "\"ssr_ns_per_sample\": %.4g, \"jacobian_ns_per_sample\": %.4g, "
                "\"linear_replay_ns_per_sample\": %.4g, \"linear_ssr_ns_per_sample\": %.4g, "
                "\"linear_jacobian_ns_per_sample\": %.4g, "
-               "\"batched_ns_per_sample_per_set\": %.4g, \"fit_seconds\": %.4g, "
+               "\"batched_ns_per_sample_per_set\": %.4g, "
+               "\"linear_batched_ns_per_sample_per_set\": %.4g, \"fit_seconds\": %.4g, "
                "\"threads\": %d, \"samples\": %zu, \"repeats\": %zu, \"sets\": %zu}\n",
                r.replay_ns_per_sample, r.replay_ns_per_sample_q1, r.replay_ns_per_sample_q3,
                r.ssr_ns_per_sample, r.jacobian_ns_per_sample, r.linear_replay_ns_per_sample,
                r.linear_ssr_ns_per_sample, r.linear_jacobian_ns_per_sample,
-               r.batched_ns_per_sample_per_set,
+               r.batched_ns_per_sample_per_set, r.linear_batched_ns_per_sample_per_set,
                r.fit_seconds, r.threads, r.samples, r.repeats, r.sets);
     } else {
         printf("lugrefit bench: %zu-sample synthetic history, medians of %zu runs\n", r.samples,
@@ -93,8 +94,10 @@ int cmd_bench(int argc, char **argv)
                r.linear_ssr_ns_per_sample);
         printf("  jacobian      %8.2f ns/sample  %8.2f ns/sample  (force + 6 sensitivities)\n",
                r.jacobian_ns_per_sample, r.linear_jacobian_ns_per_sample);
-        printf("  batched ssr   %8.2f ns/sample/set  (smooth; %zu sets, %d threads)\n",
-               r.batched_ns_per_sample_per_set, r.sets, r.threads);
+        printf("  batched ssr   %8.2f ns/s/set   %8.2f ns/s/set   (per sample and set; %zu sets, %d "
+               "threads)\n",
+               r.batched_ns_per_sample_per_set, r.linear_batched_ns_per_sample_per_set, r.sets,
+               r.threads);
         if (r.fit_repeats)
             printf("  fit           %8.4f s  (no start file, grid + ceres; median of %zu, "
                    "in-process)\n",

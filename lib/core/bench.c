@@ -147,24 +147,29 @@ int lf_bench_run(const lf_bench_options *opt_in, lf_bench_result *res, lf_error 
         P[j * LF_P_NBASE + LF_P_FS] *= 0.9 + 0.2 * (double)j / (double)opt.sets;
     }
     {
-        size_t reps = opt.repeats / 10 + 3;
+        size_t reps = opt.repeats / 10 + 3, b;
         double *B = malloc(opt.sets * sizeof *B);
+        lf_history hl = *h;
         if (!B) {
             rc = lf_error_set(err, LF_EINTERNAL, "out of memory");
             goto done;
         }
-        for (k = 0; k < reps; k++) {
-            double t0 = now_s();
-            if ((rc = lf_replay_ssr_batch(m, P, opt.sets, h, B, err)) != LF_OK) {
-                free(B);
-                goto done;
+        hl.between = LF_BETWEEN_LINEAR;
+        for (b = 0; b < 2; b++) {
+            for (k = 0; k < reps; k++) {
+                double t0 = now_s();
+                if ((rc = lf_replay_ssr_batch(m, P, opt.sets, b ? &hl : h, B, err)) != LF_OK) {
+                    free(B);
+                    goto done;
+                }
+                T[k] = (now_s() - t0) / ((double)n * (double)opt.sets) * 1e9;
+                sink += B[0];
             }
-            T[k] = (now_s() - t0) / ((double)n * (double)opt.sets) * 1e9;
-            sink += B[0];
+            qsort(T, reps, sizeof *T, cmp_double);
+            *(b ? &res->linear_batched_ns_per_sample_per_set
+                : &res->batched_ns_per_sample_per_set) = T[reps / 2];
         }
         free(B);
-        qsort(T, reps, sizeof *T, cmp_double);
-        res->batched_ns_per_sample_per_set = T[reps / 2];
     }
     /* a whole fit with no start file */
     if (opt.fit_repeats > 0) {

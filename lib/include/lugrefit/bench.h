@@ -37,6 +37,7 @@ typedef struct lf_bench_result {
     /* The figures above are for the default between-sample model (smooth);
      * these for the same samples replayed with --between linear: */
     double linear_replay_ns_per_sample, linear_ssr_ns_per_sample, linear_jacobian_ns_per_sample;
+    double linear_batched_ns_per_sample_per_set;
     double fit_seconds;                   /* lf_fit with no start (grid + ceres), median */
     size_t fit_repeats;
 } lf_bench_result;
