@@ -250,6 +250,20 @@ fail:
 /* drift of storey s (1-based) from floor displacements x */
 static double storey_drift(const double *x, size_t s) { return s > 1 ? x[s - 1] - x[s - 2] : x[0]; }
 
+/* y += Aᵀ-stored product: y[i] += Σ_j At[j·m + i]·x[j] (At holds the m×n
+ * matrix by columns), column by column: the inner loop is independent
+ * across i and the arrays do not alias, so the compiler vectorises it */
+static void axpy_cols(size_t m, size_t n, const double *restrict At, const double *restrict x,
+                      double *restrict y)
+{
+    size_t i, j;
+    for (j = 0; j < n; j++) {
+        const double xj = x[j], *restrict col = At + j * m;
+        for (i = 0; i < m; i++)
+            y[i] += col[i] * xj;
+    }
+}
+
 /* D[s][i]: storey_drift of floor i (0-based) moved by 1, storey s (1-based) */
 static double unit_drift(size_t i, size_t s)
 {
@@ -273,8 +287,8 @@ int lf_building_run(lf_building *b, const lf_ground *g, const lf_building_option
     double *w = NULL, h, t0 = lfb_now();
     /* work arrays */
     double *A, *B, *Phi, *Gam, *MiK, *MiC, *MiL, *ag, *z, *zp, *Fk, *Fbar, *Fnew, *Fend, *Fmean;
-    double *y, *yp, *S, *V, *Gk, *ureq, *zd, *acc, *m1, *Fb1, *Fb2, *Vold, *drop, hc;
-    int jumped = 0;
+    double *y, *yp, *S, *V, *Gk, *ureq, *zd, *acc, *m1, *Fb1, *Fb2, *Vold, *drop, *minv, *fr, *PhiT, *GamT, hc;
+    int jumped = 0, mdiag = 1;
     double e_in = 0, e_damp = 0, max_in = 0, worst_bal = 0, p_damp_prev = 0;
     int rc = LF_OK, lqr, active;
     size_t every, countdown = 0;
@@ -364,7 +378,8 @@ int lf_building_run(lf_building *b, const lf_ground *g, const lf_building_option
             {&Fk, m},      {&Fbar, m},     {&Fnew, m},     {&Fend, m},     {&Fmean, m},
             {&y, m},       {&yp, m},       {&S, m * m},    {&V, m},        {&Gk, m * N},
             {&ureq, m},    {&zd, N},       {&acc, n},      {&m1, n},       {&Fb1, m},
-            {&Fb2, m},     {&Vold, m},     {&drop, m},
+            {&Fb2, m},     {&Vold, m},     {&drop, m},     {&minv, n * n}, {&fr, n},
+            {&PhiT, N * N}, {&GamT, N * ni},
         };
         for (q = 0; q < sizeof lay / sizeof *lay; q++)
             nw += lay[q].len;
@@ -376,9 +391,10 @@ int lf_building_run(lf_building *b, const lf_ground *g, const lf_building_option
             nw += lay[q].len;
         }
     }
-    /* M⁻¹K, M⁻¹C, M⁻¹Λ */
+    /* M⁻¹K, M⁻¹C, M⁻¹Λ, M⁻¹ (one solve) */
     {
-        double *Mw = malloc(n * n * sizeof *Mw), *X = malloc(n * (2 * n + nd) * sizeof *X);
+        size_t nc = 3 * n + nd;
+        double *Mw = malloc(n * n * sizeof *Mw), *X = malloc(n * nc * sizeof *X);
         if (!Mw || !X) {
             free(Mw);
             free(X);
@@ -388,24 +404,27 @@ int lf_building_run(lf_building *b, const lf_ground *g, const lf_building_option
         memcpy(Mw, s->M, n * n * sizeof *Mw);
         for (i = 0; i < n; i++) {
             for (j = 0; j < n; j++) {
-                X[i * (2 * n + nd) + j] = s->K[i * n + j];
-                X[i * (2 * n + nd) + n + j] = s->C[i * n + j];
+                X[i * nc + j] = s->K[i * n + j];
+                X[i * nc + n + j] = s->C[i * n + j];
+                X[i * nc + 2 * n + nd + j] = i == j;
+                if (i != j && s->M[i * n + j] != 0.0)
+                    mdiag = 0;
             }
             for (d = 0; d < nd; d++) {
                 size_t st = b->storey[d], lo = b->lower[d];
-                X[i * (2 * n + nd) + 2 * n + d] =
-                    (i == st - 1) ? 1.0 : (lo && i == lo - 1 ? -1.0 : 0.0);
+                X[i * nc + 2 * n + d] = (i == st - 1) ? 1.0 : (lo && i == lo - 1 ? -1.0 : 0.0);
             }
         }
-        rc = lfb_solve(n, 2 * n + nd, Mw, X, err);
+        rc = lfb_solve(n, nc, Mw, X, err);
         if (rc == LF_OK)
             for (i = 0; i < n; i++) {
                 for (j = 0; j < n; j++) {
-                    MiK[i * n + j] = X[i * (2 * n + nd) + j];
-                    MiC[i * n + j] = X[i * (2 * n + nd) + n + j];
+                    MiK[i * n + j] = X[i * nc + j];
+                    MiC[i * n + j] = X[i * nc + n + j];
+                    minv[i * n + j] = X[i * nc + 2 * n + nd + j];
                 }
                 for (d = 0; d < nd; d++)
-                    MiL[i * nd + d] = X[i * (2 * n + nd) + 2 * n + d];
+                    MiL[i * nd + d] = X[i * nc + 2 * n + d];
             }
         free(Mw);
         free(X);
@@ -426,6 +445,12 @@ int lf_building_run(lf_building *b, const lf_ground *g, const lf_building_option
     }
     if ((rc = lfb_c2d(N, ni, A, B, h, Phi, Gam, err)) != LF_OK)
         goto done;
+    for (i = 0; i < N; i++) {
+        for (j = 0; j < N; j++)
+            PhiT[j * N + i] = Phi[i * N + j];
+        for (e = 0; e < ni; e++)
+            GamT[e * N + i] = Gam[i * ni + e];
+    }
     /* S[d][e]: drift of device d at the step's end per unit held force e */
     for (d = 0; d < nd; d++)
         for (e = 0; e < nd; e++) {
@@ -500,33 +525,49 @@ int lf_building_run(lf_building *b, const lf_ground *g, const lf_building_option
         const double *x = z, *xd = z + n;
         double tk = (double)k * h, e_kin = 0, e_str = 0, p_damp = 0, e_dev = 0, bal;
         int sample = countdown == 0;
-        /* absolute accelerations at t_k: −M⁻¹(K x + C ẋ + Λ F) */
+        /* the restoring forces K x + C ẋ + Λ F (the strain energy and the
+         * damping power from their parts), then the absolute
+         * accelerations −M⁻¹(K x + C ẋ + Λ F) and the kinetic energy */
         for (i = 0; i < n; i++) {
-            double a = 0.0;
-            for (j = 0; j < n; j++)
-                a -= MiK[i * n + j] * x[j] + MiC[i * n + j] * xd[j];
-            for (d = 0; d < nd; d++)
-                a -= MiL[i * nd + d] * Fk[d];
-            acc[i] = a;
+            double kx = 0.0, cx = 0.0;
+            for (j = 0; j < n; j++) {
+                kx += s->K[i * n + j] * x[j];
+                cx += s->C[i * n + j] * xd[j];
+            }
+            e_str += 0.5 * x[i] * kx;
+            p_damp += xd[i] * cx;
+            fr[i] = kx + cx;
+        }
+        for (d = 0; d < nd; d++) {
+            fr[b->storey[d] - 1] += Fk[d];
+            if (b->lower[d])
+                fr[b->lower[d] - 1] -= Fk[d];
+        }
+        if (mdiag) {
+            for (i = 0; i < n; i++) {
+                acc[i] = 0.0 - fr[i] * minv[i * n + i]; /* +0 at rest */
+                e_kin += 0.5 * s->M[i * n + i] * xd[i] * xd[i];
+            }
+        } else {
+            for (i = 0; i < n; i++) {
+                double a = 0.0, mv = 0.0;
+                for (j = 0; j < n; j++) {
+                    a -= minv[i * n + j] * fr[j];
+                    mv += s->M[i * n + j] * xd[j];
+                }
+                acc[i] = a;
+                e_kin += 0.5 * xd[i] * mv;
+            }
         }
         /* measurements and peaks */
         for (i = 0; i < n; i++) {
             double dr = storey_drift(x, i + 1);
-            double kx = 0.0, cx = 0.0, mv = 0.0;
             if (fabs(dr) > r->peak_drift[i])
                 r->peak_drift[i] = fabs(dr);
             if (fabs(acc[i]) > r->peak_accel[i])
                 r->peak_accel[i] = fabs(acc[i]);
             if (fabs(x[i]) > r->peak_disp[i])
                 r->peak_disp[i] = fabs(x[i]);
-            for (j = 0; j < n; j++) {
-                kx += s->K[i * n + j] * x[j];
-                cx += s->C[i * n + j] * xd[j];
-                mv += s->M[i * n + j] * xd[j];
-            }
-            e_str += 0.5 * x[i] * kx;
-            e_kin += 0.5 * xd[i] * mv;
-            p_damp += xd[i] * cx;
             if (r->drift) {
                 r->drift[k * n + i] = dr;
                 r->accel[k * n + i] = acc[i];
@@ -623,12 +664,9 @@ int lf_building_run(lf_building *b, const lf_ground *g, const lf_building_option
             }
         }
         /* ---- predictor: the structure without the devices' held forces ---- */
-        for (i = 0; i < N; i++) {
-            double v = Gam[i * ni + nd] * ag[k];
-            for (j = 0; j < N; j++)
-                v += Phi[i * N + j] * z[j];
-            zp[i] = v;
-        }
+        for (i = 0; i < N; i++)
+            zp[i] = GamT[nd * N + i] * ag[k];
+        axpy_cols(N, N, PhiT, z, zp);
         for (d = 0; d < nd; d++)
             yp[d] = dev_stroke(b, zp, d);
         /* ---- the held device forces ---- */
@@ -691,12 +729,7 @@ int lf_building_run(lf_building *b, const lf_ground *g, const lf_building_option
         /* ---- the exact step with the held forces ---- */
         {
             double mdx = 0.0;
-            for (i = 0; i < N; i++) {
-                double v = zp[i];
-                for (d = 0; d < nd; d++)
-                    v += Gam[i * ni + d] * Fbar[d];
-                zp[i] = v;
-            }
+            axpy_cols(N, nd, GamT, Fbar, zp);
             /* input energy −∫ ẋᵀ M 1 a_g dt with a_g held: −ā·1ᵀM·Δx (exact) */
             for (i = 0; i < n; i++)
                 mdx += m1[i] * (zp[i] - z[i]);
