@@ -27,6 +27,44 @@ static void own_colours(void)
     plscol0(C_STORE, 150, 150, 150);
 }
 
+/* PLplot's default character height grows with the page ((width + height)
+ * / 2); these figures grow in height by rows of fixed pixel size, so the
+ * text is set to `rel` of the default of a reference page of mean side
+ * `ref` pixels: the same size in pixels however many rows */
+static void page_chars(int width, int height, double rel, double ref)
+{
+    PLFLT def, ht;
+    plgchr(&def, &ht);
+    plschr(def * rel * ref / (0.5 * (double)(width + height)), 1.0);
+}
+
+/* plmtex at the relative character size `scale`, shrunk when the text
+ * would be wider than the viewport (a long record name, three devices):
+ * the width estimated from its code points at 0.7 character heights each
+ * (DejaVu Sans), the baseline kept where it would be at `scale` */
+static void mtex_fit(PLFLT disp, PLFLT scale, const char *text)
+{
+    PLFLT def, ht, vx0, vx1, vy0, vy1, sx0, sx1, sy0, sy1, width, need, s = scale;
+    size_t n = 0;
+    const unsigned char *c;
+    if (!text || !*text)
+        return;
+    for (c = (const unsigned char *)text; *c; c++)
+        n += (*c & 0xC0) != 0x80;
+    plschr(0.0, scale);
+    plgchr(&def, &ht);
+    plgvpd(&vx0, &vx1, &vy0, &vy1);
+    plgspa(&sx0, &sx1, &sy0, &sy1);
+    width = 0.97 * (vx1 - vx0) * (sx1 - sx0);
+    need = (double)n * 0.7 * ht;
+    if (need > width) {
+        s = scale * width / need;
+        plschr(0.0, s);
+    }
+    plmtex("t", disp * scale / s, 0.5, 0.5, text);
+    plschr(0.0, 1.0);
+}
+
 /* the heading shared by every figure: control, devices, record */
 static void heading(const lf_building *b, const lf_building_result *r, const char *record,
                     char *buf, size_t size)
@@ -55,7 +93,7 @@ static void heading(const lf_building *b, const lf_building_result *r, const cha
                  r->clipped_rule == LF_CLIPPED_DYKE ? "Dyke et al.'s" : "the thesis's");
         break;
     case LF_CONTROL_SLIDING:
-        snprintf(ctl, sizeof ctl, "sliding-mode control (%s clipped rule inside the hysteresis)",
+        snprintf(ctl, sizeof ctl, "sliding-mode control (clipped near rest: %s rule)",
                  r->clipped_rule == LF_CLIPPED_DYKE ? "Dyke et al.'s" : "the thesis's");
         break;
     default:
@@ -215,7 +253,7 @@ static int floors_figure(const char *path, const lf_building *b, const lf_buildi
     rp_figure *fig = NULL;
     size_t pick[MAXPANEL], np, p, rows = r->nsteps + 1;
     PLFLT *t = malloc(MAXPTS * sizeof *t), *y = malloc(MAXPTS * sizeof *y),
-          *yu = malloc(MAXPTS * sizeof *yu), def, ht;
+          *yu = malloc(MAXPTS * sizeof *yu);
     int rc, H;
     char lab[96], ptitle[192];
     const double ax0 = 0.08, ax1 = 0.64, zx0 = 0.71, zx1 = 0.985;
@@ -230,18 +268,14 @@ static int floors_figure(const char *path, const lf_building *b, const lf_buildi
         return rc;
     }
     own_colours();
-    plgchr(&def, &ht);
-    plschr(def * 0.75, 1.0);
+    page_chars(1500, H, 0.75, 1245.0); /* as on three storeys */
     plvpor(0.05, 0.98, 0.0, 1.0 - 185.0 / (double)H);
     plcol0(RP_C_FG);
-    plschr(0.0, 1.45);
-    plmtex("t", 4.4, 0.5, 0.5, title);
-    plschr(0.0, 1.0);
-    plmtex("t", 4.0, 0.5, 0.5, head);
-    if (sub)
-        plmtex("t", 2.6, 0.5, 0.5, sub);
-    plmtex("t", 1.2, 0.5, 0.5,
-           unc ? "right: the 2 s around the uncontrolled peak, each peak's level dashed and "
+    mtex_fit(4.4, 1.45, title);
+    mtex_fit(4.0, 1.0, head);
+    mtex_fit(2.6, 1.0, sub);
+    mtex_fit(sub ? 1.2 : 2.6, 1.0,
+             unc ? "right: the 2 s around the uncontrolled peak, each peak's level dashed and "
                  "its sample marked"
                : "right: the 2 s around the peak, its level dashed and its sample marked");
     for (p = 0; p < np; p++) {
@@ -268,9 +302,7 @@ static int floors_figure(const char *path, const lf_building *b, const lf_buildi
                      per_floor ? "floor" : "storey", s + 1, peak[s] * scale, unit);
         plvpor(ax0, zx1, y0, y1);
         plcol0(RP_C_FG);
-        plschr(0.0, 1.1);
-        plmtex("t", 0.8, 0.5, 0.5, ptitle);
-        plschr(0.0, 1.0);
+        mtex_fit(0.8, 1.1, ptitle);
         /* the whole run */
         plvpor(ax0, ax1, y0, y1);
         plwind(t[0], t[m - 1], lo, hi);
@@ -377,7 +409,7 @@ static int devices_figure(const char *path, const lf_building *b, const lf_build
     size_t nd = r->nd < 4 ? r->nd : 4, d, rows = r->nsteps + 1;
     PLFLT *t = malloc(MAXPTS * sizeof *t), *f = malloc(MAXPTS * sizeof *f),
           *x = malloc(MAXPTS * sizeof *x), *q = malloc(MAXPTS * sizeof *q),
-          *v = malloc(MAXPTS * sizeof *v), def, ht;
+          *v = malloc(MAXPTS * sizeof *v);
     int rc, H, switching = r->control == LF_CONTROL_CLIPPED || r->control == LF_CONTROL_SLIDING;
     const int head = 200, rowA = 400, rowB = switching ? 400 : 0;
     char sub[256], sub2[256] = "";
@@ -389,8 +421,7 @@ static int devices_figure(const char *path, const lf_building *b, const lf_build
     if ((rc = rp_figure_begin(&fig, path, 1500, H, err)) != LF_OK)
         goto out;
     own_colours();
-    plgchr(&def, &ht);
-    plschr(def * 0.68, 1.0); /* three panels a row: smaller text than a single plot */
+    page_chars(1500, H, 0.6, 1450.0); /* three panels a row: smaller text than a single plot */
     if (r->control == LF_CONTROL_ACTIVE)
         snprintf(sub, sizeof sub, "force-stroke loop; the actuator's force (the LQR required "
                                   "force) against time");
@@ -400,21 +431,21 @@ static int devices_figure(const char *path, const lf_building *b, const lf_build
                  "mean over %g s",
                  VOLT_WINDOW);
         snprintf(sub2, sizeof sub2,
-                 "zoom: the %g s around the largest required force; the command switches "
-                 "0 / Vmax, held %g ms",
+                 r->control == LF_CONTROL_SLIDING
+                     ? "zoom: the %g s around the largest required force; the command (0 / Vmax "
+                       "near rest, the sliding law beyond), held %g ms"
+                     : "zoom: the %g s around the largest required force; the command switches "
+                       "0 / Vmax, held %g ms",
                  2 * ZOOM_HALF, r->control_dt * 1e3);
     }
     else
         snprintf(sub, sizeof sub, "force-stroke loop; device force against time; command voltage");
     plvpor(0.05, 0.98, 0.0, ypx(H, head - 10));
     plcol0(RP_C_FG);
-    plschr(0.0, 1.5);
-    plmtex("t", 3.9, 0.5, 0.5, title);
-    plschr(0.0, 1.0);
-    if (line2)
-        plmtex("t", 4.1, 0.5, 0.5, line2);
-    plmtex("t", 2.7, 0.5, 0.5, sub);
-    plmtex("t", 1.3, 0.5, 0.5, sub2);
+    mtex_fit(3.9, 1.5, title);
+    mtex_fit(4.1, 1.0, line2);
+    mtex_fit(2.7, 1.0, sub);
+    mtex_fit(1.3, 1.0, sub2);
     for (d = 0; d < nd; d++) {
         size_t lo_f, up_f;
         const lf_bdevice *dv = lf_building_device(b, d, &lo_f, &up_f);
@@ -445,9 +476,7 @@ static int devices_figure(const char *path, const lf_building *b, const lf_build
                  r->peak_force[d] * 1e-3, r->peak_stroke[d] * 1e3);
         plvpor(0.05, 0.98, y0, y1);
         plcol0(RP_C_FG);
-        plschr(0.0, 1.15);
-        plmtex("t", 1.4, 0.5, 0.5, ttl);
-        plschr(0.0, 1.0);
+        mtex_fit(1.4, 1.15, ttl);
         /* loop */
         panel(fig, 0.10, 0.29, y0, y1, x0, x1, f0, f1, 1, "stroke [mm]", "force [kN]", NULL);
         plcol0(C_CTL);
@@ -524,9 +553,7 @@ static int devices_figure(const char *path, const lf_building *b, const lf_build
             snprintf(ttl, sizeof ttl, "device %zu, zoom: %.2f-%.2f s", d + 1, ta, tb);
             plvpor(0.05, 0.98, y0, y1);
             plcol0(RP_C_FG);
-            plschr(0.0, 1.15);
-            plmtex("t", 1.4, 0.5, 0.5, ttl);
-            plschr(0.0, 1.0);
+            mtex_fit(1.4, 1.15, ttl);
             panel(fig, 0.10, 0.56, y0, y1, ta, tb, z0, z1, 1, "time [s]", "force [kN]", NULL);
             plcol0(C_CTL);
             plwidth(2.0);
@@ -583,7 +610,9 @@ static int energy_figure(const char *path, const lf_building_result *r, const ch
     }
     own_colours();
     plvpor(0.09, 0.97, 0.11, page_top(700));
-    rp_figure_titles("Energy: input = stored + structural damping + devices", title);
+    plcol0(RP_C_FG);
+    mtex_fit(3.3, 1.2, "Energy: input = stored + structural damping + devices");
+    mtex_fit(2.1, 0.8, title);
     panel(fig, 0.09, 0.97, 0.11, page_top(700), t[0], t[m - 1], lo, hi, 1, "time [s]",
           "energy [kJ]", NULL);
     for (k = 0; k < 4; k++) {
