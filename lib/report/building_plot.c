@@ -440,6 +440,10 @@ static int devices_figure(const char *path, const lf_building *b, const lf_build
     }
     else
         snprintf(sub, sizeof sub, "force-stroke loop; device force against time; command voltage");
+    if (r->nd > nd) {
+        size_t len = strlen(sub);
+        snprintf(sub + len, sizeof sub - len, " (devices 1-%zu of %zu)", nd, r->nd);
+    }
     plvpor(0.05, 0.98, 0.0, ypx(H, head - 10));
     plcol0(RP_C_FG);
     mtex_fit(3.9, 1.5, title);
