@@ -235,6 +235,19 @@ static void level_lines(double level, double x0, double x1, PLINT col)
     plwidth(1.0);
 }
 
+/* the zoom around sample kp: [ta, tb] of 2·half seconds inside the run,
+ * and the samples k0..k1 it covers */
+static void zoom_window(const lf_building_result *r, size_t rows, size_t kp, double half,
+                        double *ta, double *tb, size_t *k0, size_t *k1)
+{
+    *ta = fmax(r->t[0], r->t[kp] - half);
+    *tb = fmin(r->t[rows - 1], *ta + 2 * half);
+    *k0 = (size_t)floor((*ta - r->t[0]) / r->dt);
+    *k1 = (size_t)ceil((*tb - r->t[0]) / r->dt);
+    if (*k1 >= rows)
+        *k1 = rows - 1;
+}
+
 #define FZOOM_HALF 1.0 /* [s]: the zoom either side of the uncontrolled peak */
 
 /* Stacked rows of one per-floor quantity.  Left, the whole run: the
@@ -319,12 +332,7 @@ static int floors_figure(const char *path, const lf_building *b, const lf_buildi
         plline(m, t, y);
         /* the zoom, at full resolution */
         kp = argmax_col(have_u ? ua : a, rows, r->n, s);
-        ta = fmax(r->t[0], r->t[kp] - FZOOM_HALF);
-        tb = fmin(r->t[rows - 1], ta + 2 * FZOOM_HALF);
-        k0 = (size_t)floor((ta - r->t[0]) / r->dt);
-        k1 = (size_t)ceil((tb - r->t[0]) / r->dt);
-        if (k1 >= rows)
-            k1 = rows - 1;
+        zoom_window(r, rows, kp, FZOOM_HALF, &ta, &tb, &k0, &k1);
         for (k = k0; k <= k1 && zm < MAXPTS; k++, zm++) {
             t[zm] = r->t[k];
             y[zm] = a[k * r->n + s] * scale;
@@ -536,12 +544,7 @@ static int devices_figure(const char *path, const lf_building *b, const lf_build
             for (k = 0; k < rows; k++)
                 if (fabs(r->freq[k * r->nd + d]) > fabs(r->freq[kp * r->nd + d]))
                     kp = k;
-            ta = fmax(r->t[0], r->t[kp] - ZOOM_HALF);
-            tb = fmin(r->t[rows - 1], ta + 2 * ZOOM_HALF);
-            k0 = (size_t)floor((ta - r->t[0]) / r->dt);
-            k1 = (size_t)ceil((tb - r->t[0]) / r->dt);
-            if (k1 >= rows)
-                k1 = rows - 1;
+            zoom_window(r, rows, kp, ZOOM_HALF, &ta, &tb, &k0, &k1);
             for (k = k0; k <= k1 && zm < MAXPTS; k++, zm++) {
                 t[zm] = r->t[k];
                 f[zm] = r->force[k * r->nd + d] * 1e-3;
