@@ -256,6 +256,30 @@ static void m_thurber(const tctx *c, size_t i, const double *b, double *f, doubl
 }
 
 /* Rosenbrock as least squares: r = (10 (u1 - u0²), 1 - u0). */
+/* A flat, curved valley under noise: r_0 = 10·(b1 − b0²) (the valley
+ * b1 = b0²), r_1 = 0.05·(1 − b0) (its slope toward (1, 1), shallow), and
+ * n − 2 residuals of a fixed "noise" pattern of rms 1 that no parameter
+ * moves.  Levenberg–Marquardt crawls along the parabola. */
+static void m_valley(const tctx *c, size_t i, const double *b, double *f, double *df)
+{
+    (void)c;
+    if (df)
+        df[0] = df[1] = 0.0;
+    if (i == 0) {
+        *f = 10.0 * (b[1] - b[0] * b[0]);
+        if (df) {
+            df[0] = -20.0 * b[0];
+            df[1] = 10.0;
+        }
+    } else if (i == 1) {
+        *f = 0.05 * (1.0 - b[0]);
+        if (df)
+            df[0] = -0.05;
+    } else {
+        *f = sqrt(2.0) * sin(0.7 * (double)i); /* rms ≈ 1 */
+    }
+}
+
 static void m_rosenbrock(const tctx *c, size_t i, const double *b, double *f, double *df)
 {
     (void)c;
@@ -512,6 +536,50 @@ static void test_rosenbrock(void **state)
                      s.final_cost, s.message);
         check_rel("Rosenbrock initial cost", s.initial_cost, 0.5 * 24.2, 1e-12);
     }
+}
+
+/* The stall rule: along a flat, curved valley Ceres stops once 10 accepted
+ * steps lowered Σ r² by less than stall_variances residual variances —
+ * converged, in far fewer iterations, at a sum of squares that the full
+ * run lowers by less than 0.1 variances. */
+static void test_stall(void **state)
+{
+    tctx c;
+    lf_lsq_problem pb;
+    lf_lsq_options opt;
+    lf_lsq_summary full, st;
+    lf_error err;
+    double u_full[2] = {-1.5, 2.25}, u_st[2] = {-1.5, 2.25}, var;
+    const size_t n = 62;
+    (void)state;
+    ctx_init(&c, n, 2, NULL, NULL, m_valley);
+    pb = make_problem(&c, NULL, NULL);
+    lf_lsq_default_options(&opt);
+    assert_true(opt.stall_variances == 0.0); /* off by default */
+    assert_int_equal(opt.stall_window, 10);
+    opt.max_iterations = 5000;
+    if (lf_lsq_ceres(&pb, &opt, u_full, &full, &err) != LF_OK)
+        fail_msg("%s", err.msg);
+    check_consistent(&c, &pb, u_full, &full);
+    assert_true(full.converged);
+    opt.stall_variances = 1e-2;
+    ctx_init(&c, n, 2, NULL, NULL, m_valley);
+    if (lf_lsq_ceres(&pb, &opt, u_st, &st, &err) != LF_OK)
+        fail_msg("%s", err.msg);
+    check_consistent(&c, &pb, u_st, &st);
+    var = 2.0 * st.final_cost / (double)(n - 2);
+    print_message("  valley: %d iterations to (%.4g, %.4g) without the stall rule, %d with it "
+                  "to (%.4g, %.4g); the rest lowers the SSR by %.3g variances (%s)\n",
+                  full.iterations, u_full[0], u_full[1], st.iterations, u_st[0], u_st[1],
+                  2.0 * (st.final_cost - full.final_cost) / var, st.message);
+    assert_true(st.converged);
+    assert_non_null(strstr(st.message, "converged: the last 10 steps"));
+    assert_true(st.iterations >= 10);
+    assert_true(2 * st.iterations < full.iterations);
+    assert_true(2.0 * (st.final_cost - full.final_cost) < 0.1 * var);
+    /* a bad value is a usage error */
+    opt.stall_variances = -1.0;
+    assert_int_equal(lf_lsq_ceres(&pb, &opt, u_st, &st, &err), LF_EUSAGE);
 }
 
 /* Misra1a with NLopt's local algorithms, in variables scaled to order one
@@ -1107,6 +1175,7 @@ int main(void)
         cmocka_unit_test(test_ceres_mgh09),
         cmocka_unit_test(test_ceres_boxbod),
         cmocka_unit_test(test_rosenbrock),
+        cmocka_unit_test(test_stall),
         cmocka_unit_test(test_nlopt_local_certified),
         cmocka_unit_test(test_nlopt_harder),
         cmocka_unit_test(test_nlopt_global),

@@ -7,10 +7,14 @@
 
 static void help(void)
 {
-    printf("usage: lugrefit bench [--json] [--repeats N] [--samples N] [--sets N]\n\n"
+    printf("usage: lugrefit bench [--json] [--repeats N] [--samples N] [--sets N]\n"
+           "                      [--program NAME]\n\n"
            "Measures the speed of the replay on a synthetic 12,000-sample history\n"
            "(the thesis-like stroke at 200 Hz, 13-kip parameters). Every figure is the\n"
-           "median of repeated runs, so a busy machine moves it less than a mean.\n\n"
+           "median of repeated runs, so a busy machine moves it less than a mean.\n"
+           "--program takes another stroke program of lugrefit synth (thesis, sine,\n"
+           "chirp, steps, random): the smooth model costs more where its criterion\n"
+           "sub-steps more intervals (see lugrefit replay --help).\n\n"
            "figures:\n"
            "  replay_ns_per_sample           one replay storing the model force\n"
            "  ssr_ns_per_sample              one sum of squared residuals (no storage)\n"
@@ -45,6 +49,12 @@ int cmd_bench(int argc, char **argv)
             json = 1;
             continue;
         }
+        if ((k = tool_flag_value(argc, argv, &i, "--program", &v)) != 0) {
+            if (k < 0)
+                return LF_EUSAGE;
+            opt.program = v;
+            continue;
+        }
         {
             static const char *names[] = {"--repeats", "--samples", "--sets"};
             size_t *dest[] = {&opt.repeats, &opt.samples, &opt.sets};
@@ -76,15 +86,17 @@ int cmd_bench(int argc, char **argv)
                "\"linear_jacobian_ns_per_sample\": %.4g, "
                "\"batched_ns_per_sample_per_set\": %.4g, "
                "\"linear_batched_ns_per_sample_per_set\": %.4g, \"fit_seconds\": %.4g, "
-               "\"threads\": %d, \"samples\": %zu, \"repeats\": %zu, \"sets\": %zu}\n",
+               "\"threads\": %d, \"samples\": %zu, \"repeats\": %zu, \"sets\": %zu, "
+               "\"program\": \"%s\"}\n",
                r.replay_ns_per_sample, r.replay_ns_per_sample_q1, r.replay_ns_per_sample_q3,
                r.ssr_ns_per_sample, r.jacobian_ns_per_sample, r.linear_replay_ns_per_sample,
                r.linear_ssr_ns_per_sample, r.linear_jacobian_ns_per_sample,
                r.batched_ns_per_sample_per_set, r.linear_batched_ns_per_sample_per_set,
-               r.fit_seconds, r.threads, r.samples, r.repeats, r.sets);
+               r.fit_seconds, r.threads, r.samples, r.repeats, r.sets,
+               opt.program ? opt.program : "thesis");
     } else {
-        printf("lugrefit bench: %zu-sample synthetic history, medians of %zu runs\n", r.samples,
-               r.repeats);
+        printf("lugrefit bench: %zu-sample synthetic history (program %s), medians of %zu runs\n",
+               r.samples, opt.program ? opt.program : "thesis", r.repeats);
         printf("                 --between smooth  --between linear\n");
         printf("  replay        %8.2f ns/sample  %8.2f ns/sample  (smooth quartiles %.2f .. "
                "%.2f)\n",

@@ -75,6 +75,7 @@ void lf_bench_default_options(lf_bench_options *opt)
     opt->repeats = 201;
     opt->sets = 256;
     opt->fit_repeats = 9;
+    opt->program = NULL;
 }
 
 int lf_bench_run(const lf_bench_options *opt_in, lf_bench_result *res, lf_error *err)
@@ -102,6 +103,8 @@ int lf_bench_run(const lf_bench_options *opt_in, lf_bench_result *res, lf_error 
     so.rate = 200.0;
     so.duration = (double)(opt.samples - 1) / so.rate;
     so.force_noise = 300.0;
+    if (opt.program)
+        so.program = opt.program;
     if (!(m = lf_model_alloc("lugre", err)))
         return err ? err->status : LF_EINTERNAL;
     if (!(h = lf_synth_make(m, p13, &so, NULL, err))) {

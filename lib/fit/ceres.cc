@@ -191,6 +191,40 @@ class StopCallback final : public ceres::IterationCallback {
   const LsqCost* cost_;
 };
 
+// Converged when the last `window` accepted steps together lowered the
+// cost (½ Σ r²) by less than `variances` residual variances' worth
+// (½·variances·Σ r²/dof at the current point).
+class StallCallback final : public ceres::IterationCallback {
+ public:
+  StallCallback(double variances, int window, size_t dof)
+      : variances_(variances), window_(window > 0 ? window : 1), dof_(dof > 0 ? dof : 1) {}
+  ceres::CallbackReturnType operator()(const ceres::IterationSummary& it) override {
+    if (!(variances_ > 0.0) || !it.step_is_successful || !std::isfinite(it.cost))
+      return ceres::SOLVER_CONTINUE;
+    costs_.push_back(it.cost);
+    if (costs_.size() <= static_cast<size_t>(window_))
+      return ceres::SOLVER_CONTINUE;
+    const double fell = costs_[costs_.size() - 1 - window_] - it.cost;
+    const double variance = 2.0 * it.cost / static_cast<double>(dof_);
+    if (2.0 * fell < variances_ * variance) {
+      stalled_ = true;
+      fell_in_variances_ = 2.0 * fell / variance;
+      return ceres::SOLVER_TERMINATE_SUCCESSFULLY;
+    }
+    return ceres::SOLVER_CONTINUE;
+  }
+  bool stalled() const { return stalled_; }
+  double fell_in_variances() const { return fell_in_variances_; }
+
+ private:
+  double variances_;
+  int window_;
+  size_t dof_;
+  std::vector<double> costs_;
+  bool stalled_ = false;
+  double fell_in_variances_ = 0.0;
+};
+
 void summary_clear(lf_lsq_summary* s) {
   std::memset(s, 0, sizeof *s);
   s->initial_cost = NAN;
@@ -219,7 +253,7 @@ int check_problem(const lf_lsq_problem* pb, const lf_lsq_options* opt, const dou
   }
   if (opt->max_iterations < 0 || !(opt->function_tolerance >= 0.0) ||
       !(opt->gradient_tolerance >= 0.0) || !(opt->parameter_tolerance >= 0.0) ||
-      std::isnan(opt->max_seconds))
+      std::isnan(opt->max_seconds) || !(opt->stall_variances >= 0.0))
     return lf_error_set(err, LF_EUSAGE,
                         "lf_lsq_ceres: bad options (iterations %d, tolerances %g %g %g, "
                         "time %g)",
@@ -260,6 +294,7 @@ int solve(const lf_lsq_problem* pb, const lf_lsq_options* opt, double* u,
   std::vector<double> x(u, u + nu);
   LsqCost cost(pb, u);
   StopCallback stop(&cost);
+  StallCallback stall(opt->stall_variances, opt->stall_window, nres > nu ? nres - nu : 1);
 
   ceres::Problem::Options popt;
   popt.cost_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
@@ -313,6 +348,7 @@ int solve(const lf_lsq_problem* pb, const lf_lsq_options* opt, double* u,
     so.num_threads = threads;
   }
   so.callbacks.push_back(&stop);
+  so.callbacks.push_back(&stall);
   // Ceres then copies its best point into x after every iteration, so x is
   // the best point however the run ends (on FAILURE and USER_FAILURE Ceres
   // would otherwise leave the start in x).
@@ -332,7 +368,7 @@ int solve(const lf_lsq_problem* pb, const lf_lsq_options* opt, double* u,
   // leave out the trials it could not evaluate).
   summary->evaluations = cost.calls() + 1;
   summary->jacobian_evaluations = cost.jacobian_calls() + 1;
-  summary->converged = cs.termination_type == ceres::CONVERGENCE;
+  summary->converged = cs.termination_type == ceres::CONVERGENCE || stall.stalled();
   // initial_cost stays ours (the same number unless the callback is not
   // deterministic).  final_cost: the lowest cost of an accepted step, i.e.
   // the cost at Ceres' best point x.  (Ceres' own final_cost is the lowest
@@ -350,7 +386,13 @@ int solve(const lf_lsq_problem* pb, const lf_lsq_options* opt, double* u,
                         "iterations",
                         cost.status(), summary->iterations);
   }
-  if (cost.stop() == Stop::jacobian_rejected)
+  if (stall.stalled() && cost.stop() == Stop::none)
+    std::snprintf(summary->message, sizeof summary->message,
+                  "converged: the last %d steps lowered the sum of squares by %.2g residual "
+                  "variances in all (below %g)",
+                  opt->stall_window > 0 ? opt->stall_window : 1, stall.fell_in_variances(),
+                  opt->stall_variances);
+  else if (cost.stop() == Stop::jacobian_rejected)
     std::snprintf(summary->message, sizeof summary->message,
                   "stopped at the best point so far: the residual callback rejected the "
                   "Jacobian at an accepted point (%s)",

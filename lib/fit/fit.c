@@ -32,6 +32,13 @@ const lf_fitter_type *const lf_fitter_nlopt = &nlopt_type;
 /* χ²₁ at p = 0.001: the data decide between the between-sample models */
 #define LF_FIT_BETWEEN_DECISIVE 10.83
 #define LF_FIT_SHORT_BUDGET 8 /* iterations for a start that is not (yet) the best */
+/* The local solver has converged once ten accepted steps together lower
+ * the SSR by less than this many residual variances: what remains could
+ * move the estimate by about √0.01 = 0.1 of a standard error (the crawl
+ * along the Fc–vs valley of a test that never slides past the Stribeck
+ * range: 335 steps, 1.3 s, for 0.06 variances in all on a 12,000-sample
+ * steps test). */
+#define LF_FIT_STALL_VARIANCES 1e-2
 
 static double now_s(void)
 {
@@ -1161,6 +1168,7 @@ int lf_fit(const lf_model *m, const lf_history *const *h, size_t nh, const lf_fi
 
     lf_lsq_default_options(&lopt);
     lopt.max_iterations = opt.max_iterations > 0 ? opt.max_iterations : 1000;
+    lopt.stall_variances = LF_FIT_STALL_VARIANCES;
     if (use_grid) {
         if ((rc = run_grid(&c, &ds, &opt, &grid, &ngrid, err)) != LF_OK)
             goto fail;

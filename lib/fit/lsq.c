@@ -12,4 +12,6 @@ void lf_lsq_default_options(lf_lsq_options *opt)
     opt->max_evaluations = 20000;
     opt->max_seconds = 0.0;
     opt->threads = 1;
+    opt->stall_variances = 0.0;
+    opt->stall_window = 10;
 }

@@ -41,6 +41,13 @@ typedef struct lf_lsq_options {
     int max_evaluations;      /* NLopt: cost evaluations, default 20000 */
     double max_seconds;       /* 0 = no limit */
     int threads;              /* Ceres threads, default 1 */
+    /* Ceres: converged when the last stall_window accepted steps together
+     * lowered Σ r² by less than stall_variances residual variances
+     * (Σ r²/(nres − nu) at the current point): further steps could move
+     * the estimate by a small fraction of its standard error only (the
+     * crawl along a flat, curved valley).  Default 0 (off), window 10. */
+    double stall_variances;
+    int stall_window;
 } lf_lsq_options;
 
 void lf_lsq_default_options(lf_lsq_options *opt);

@@ -3,7 +3,9 @@
  * Every figure is the median over repeated runs on a synthetic history made
  * by lf_synth_make (the "thesis" stroke program at 200 Hz, 12,000 samples,
  * the thesis-like 13-kip parameters, 300 N force noise), so that runs on
- * different days and machines measure the same work.  Timing uses the
+ * different days and machines measure the same work.  Another stroke
+ * program may be named: the smooth between-sample model's cost depends on
+ * how many intervals its criterion sub-steps, i.e. on the stroke.  Timing uses the
  * monotonic clock; nothing is printed.
  */
 #ifndef LUGREFIT_BENCH_H
@@ -22,6 +24,7 @@ typedef struct lf_bench_options {
     size_t repeats;  /* timed runs per figure, default 201 (odd: a true median) */
     size_t sets;     /* parameter sets per batched call, default 256 */
     size_t fit_repeats; /* fits timed, default 9 (0 = skip the fit figure) */
+    const char *program; /* the stroke program (synth.h), NULL = "thesis"; borrowed */
 } lf_bench_options;
 
 void lf_bench_default_options(lf_bench_options *opt);
