@@ -200,28 +200,28 @@ void summary_clear(lf_lsq_summary* s) {
 int check_problem(const lf_lsq_problem* pb, const lf_lsq_options* opt, const double* u,
                   lf_error* err) {
   if (!pb || !opt || !u || !pb->eval)
-    return lf_error_set(err, LF_EUSAGE, "lf_lsq_ceres: NULL argument");
+    return lf_error_set(err, LF_EUSAGE, "Ceres: NULL argument");
   if (pb->nres == 0 || pb->nu == 0 || pb->nres > INT_MAX || pb->nu > INT_MAX ||
       pb->nu > SIZE_MAX / sizeof(double) / pb->nres)
     return lf_error_set(err, LF_EUSAGE,
-                        "lf_lsq_ceres: bad problem size (%zu residuals, %zu variables)",
+                        "Ceres: bad problem size (%zu residuals, %zu variables)",
                         pb->nres, pb->nu);
   for (size_t j = 0; j < pb->nu; j++) {
     const double lo = pb->lo ? pb->lo[j] : -HUGE_VAL;
     const double hi = pb->hi ? pb->hi[j] : HUGE_VAL;
     if (std::isnan(lo) || std::isnan(hi) || !(lo <= hi))
       return lf_error_set(err, LF_EUSAGE,
-                          "lf_lsq_ceres: variable %zu: bad bounds [%g, %g]", j, lo, hi);
+                          "Ceres: variable %zu: bad bounds [%g, %g]", j, lo, hi);
     if (!std::isfinite(u[j]) || u[j] < lo || u[j] > hi)
       return lf_error_set(err, LF_EUSAGE,
-                          "lf_lsq_ceres: variable %zu: the start %g is not within [%g, %g]",
+                          "Ceres: variable %zu: the start %g is not within [%g, %g]",
                           j, u[j], lo, hi);
   }
   if (opt->max_iterations < 0 || !(opt->function_tolerance >= 0.0) ||
       !(opt->gradient_tolerance >= 0.0) || !(opt->parameter_tolerance >= 0.0) ||
       std::isnan(opt->max_seconds))
     return lf_error_set(err, LF_EUSAGE,
-                        "lf_lsq_ceres: bad options (iterations %d, tolerances %g %g %g, "
+                        "Ceres: bad options (iterations %d, tolerances %g %g %g, "
                         "time %g)",
                         opt->max_iterations, opt->function_tolerance,
                         opt->gradient_tolerance, opt->parameter_tolerance, opt->max_seconds);
@@ -246,11 +246,11 @@ int solve(const lf_lsq_problem* pb, const lf_lsq_options* opt, double* u,
     summary->jacobian_evaluations = 1;
     if (rc < 0)
       return lf_error_set(err, LF_EINTERNAL,
-                          "lf_lsq_ceres: the residual callback failed (%d) at the start point",
+                          "Ceres: the residual callback failed (%d) at the start point",
                           rc);
     if (rc > 0 || !ok)
       return lf_error_set(err, LF_EUSAGE,
-                          "lf_lsq_ceres: the start point is unusable (the residual callback "
+                          "Ceres: the start point is unusable (the residual callback "
                           "%s)",
                           rc > 0 ? "rejected it"
                                  : "returned non-finite values, or a sum of squares > 1e200");
@@ -320,7 +320,7 @@ int solve(const lf_lsq_problem* pb, const lf_lsq_options* opt, double* u,
 
   std::string why;
   if (!so.IsValid(&why))
-    return lf_error_set(err, LF_EUSAGE, "lf_lsq_ceres: bad options: %s", why.c_str());
+    return lf_error_set(err, LF_EUSAGE, "Ceres: bad options: %s", why.c_str());
 
   ceres::Solver::Summary cs;
   ceres::Solve(so, &problem, &cs);
@@ -346,7 +346,7 @@ int solve(const lf_lsq_problem* pb, const lf_lsq_options* opt, double* u,
     std::snprintf(summary->message, sizeof summary->message,
                   "stopped: the residual callback failed (%d)", cost.status());
     return lf_error_set(err, LF_EINTERNAL,
-                        "lf_lsq_ceres: the residual callback failed (%d) after %d "
+                        "Ceres: the residual callback failed (%d) after %d "
                         "iterations",
                         cost.status(), summary->iterations);
   }
@@ -380,10 +380,10 @@ extern "C" int lf_lsq_ceres(const lf_lsq_problem* pb, const lf_lsq_options* opt,
       return status;
     return solve(pb, opt, u, summary, err);
   } catch (const std::bad_alloc&) {
-    return lf_error_set(err, LF_EINTERNAL, "lf_lsq_ceres: out of memory");
+    return lf_error_set(err, LF_EINTERNAL, "Ceres: out of memory");
   } catch (const std::exception& e) {
-    return lf_error_set(err, LF_EINTERNAL, "lf_lsq_ceres: %s", e.what());
+    return lf_error_set(err, LF_EINTERNAL, "Ceres: %s", e.what());
   } catch (...) {
-    return lf_error_set(err, LF_EINTERNAL, "lf_lsq_ceres: unknown C++ exception");
+    return lf_error_set(err, LF_EINTERNAL, "Ceres: unknown C++ exception");
   }
 }

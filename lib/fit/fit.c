@@ -818,10 +818,33 @@ int lf_fit(const lf_model *m, const lf_history *const *h, size_t nh, const lf_fi
                             "(e.g. nlopt:LN_BOBYQA, nlopt:GN_CRS2_LM)",
                             method);
     }
+    {
+        /* held values must be physical: a caller's error, not a failed fit */
+        double pv[LF_MODEL_MAX_PARAMS];
+        int anyfix = 0;
+        lf_model_typical(m, pv);
+        for (j = 0; j < m->np; j++)
+            if (opt.fixed[j]) {
+                pv[j] = opt.fix_value[j];
+                anyfix = 1;
+            }
+        if (anyfix && lf_model_check(m, pv, err) != LF_OK) {
+            lf_error_prefix(err, "--fix");
+            if (err)
+                err->status = LF_EUSAGE;
+            return LF_EUSAGE;
+        }
+    }
     if ((rc = summarise(h, nh, &ds, err)) != LF_OK)
         return rc;
     if ((rc = setup(&c, m, h, nh, &opt, &ds, lo, hi, err)) != LF_OK)
         goto fail;
+    if (c.nfree == 0) {
+        rc = lf_error_set(err, LF_EUSAGE, "every parameter of %s is held (--fix): nothing is left "
+                                          "to fit (lugrefit replay evaluates a fixed set)",
+                          m->name);
+        goto fail;
+    }
     if (c.n <= c.nfree) {
         rc = lf_error_set(err, LF_EDATA, "%zu samples cannot determine %zu parameters", c.n,
                           c.nfree);

@@ -180,7 +180,7 @@ static int nl_parse_algorithm(const char *name, nlopt_algorithm *alg, lf_error *
     int a = -1;
 
     if (!name)
-        return lf_error_set(err, LF_EUSAGE, "lf_lsq_nlopt: no algorithm name");
+        return lf_error_set(err, LF_EUSAGE, "NLopt: no algorithm name");
     n = strlen(name);
     if (n < sizeof buf) {
         for (i = 0; i <= n; i++)
@@ -239,14 +239,14 @@ static int nl_check(const lf_lsq_problem *pb, const lf_lsq_options *opt, const d
     if (pb->nres == 0 || pb->nu == 0 || pb->nu > UINT_MAX ||
         pb->nu > SIZE_MAX / sizeof(double) / pb->nres)
         return lf_error_set(err, LF_EUSAGE,
-                            "lf_lsq_nlopt: bad problem size (%zu residuals, %zu variables)",
+                            "NLopt: bad problem size (%zu residuals, %zu variables)",
                             pb->nres, pb->nu);
     for (j = 0; j < pb->nu; j++) {
         const double lo = pb->lo ? pb->lo[j] : -HUGE_VAL;
         const double hi = pb->hi ? pb->hi[j] : HUGE_VAL;
         if (isnan(lo) || isnan(hi) || !(lo <= hi))
             return lf_error_set(err, LF_EUSAGE,
-                                "lf_lsq_nlopt: variable %zu: bad bounds [%g, %g]", j, lo, hi);
+                                "NLopt: variable %zu: bad bounds [%g, %g]", j, lo, hi);
         if (global && !(isfinite(lo) && isfinite(hi)))
             return lf_error_set(err, LF_EUSAGE,
                                 "NLopt %s is a global algorithm: it needs finite bounds, but "
@@ -254,13 +254,13 @@ static int nl_check(const lf_lsq_problem *pb, const lf_lsq_options *opt, const d
                                 alg_name, j, lo, hi);
         if (!isfinite(u[j]) || u[j] < lo || u[j] > hi)
             return lf_error_set(err, LF_EUSAGE,
-                                "lf_lsq_nlopt: variable %zu: the start %g is not within "
+                                "NLopt: variable %zu: the start %g is not within "
                                 "[%g, %g]",
                                 j, u[j], lo, hi);
     }
     if (isnan(opt->function_tolerance) || isnan(opt->parameter_tolerance) ||
         isnan(opt->max_seconds))
-        return lf_error_set(err, LF_EUSAGE, "lf_lsq_nlopt: NaN in the options");
+        return lf_error_set(err, LF_EUSAGE, "NLopt: NaN in the options");
     if (global && opt->max_evaluations <= 0 && !(opt->max_seconds > 0.0))
         return lf_error_set(err, LF_EUSAGE,
                             "NLopt %s is a global algorithm: it needs a budget "
@@ -300,7 +300,7 @@ int lf_lsq_nlopt(const lf_lsq_problem *pb, const char *algorithm, const lf_lsq_o
     lf_error_clear(err);
 
     if (!pb || !opt || !u || !pb->eval)
-        return lf_error_set(err, LF_EUSAGE, "lf_lsq_nlopt: NULL argument");
+        return lf_error_set(err, LF_EUSAGE, "NLopt: NULL argument");
     status = nl_parse_algorithm(algorithm, &alg, err);
     if (status != LF_OK)
         return status;
@@ -322,7 +322,7 @@ int lf_lsq_nlopt(const lf_lsq_problem *pb, const char *algorithm, const lf_lsq_o
     ub = malloc(nu * sizeof *ub);
     x = malloc(nu * sizeof *x);
     if (!st.r || !st.J || !st.best_u || !st.x || !lb || !ub || !x) {
-        status = lf_error_set(err, LF_EINTERNAL, "lf_lsq_nlopt: out of memory");
+        status = lf_error_set(err, LF_EINTERNAL, "NLopt: out of memory");
         goto fail;
     }
     for (j = 0; j < nu; j++) {
@@ -344,7 +344,7 @@ int lf_lsq_nlopt(const lf_lsq_problem *pb, const char *algorithm, const lf_lsq_o
         f0 = HUGE_VAL;
     if (rc < 0) {
         status = lf_error_set(err, LF_EINTERNAL,
-                              "lf_lsq_nlopt: the residual callback failed (%d) at the start "
+                              "NLopt: the residual callback failed (%d) at the start "
                               "point",
                               rc);
         goto fail;
@@ -352,7 +352,7 @@ int lf_lsq_nlopt(const lf_lsq_problem *pb, const char *algorithm, const lf_lsq_o
     summary->initial_cost = summary->final_cost = 0.5 * f0;
     if (f0 == HUGE_VAL && !global) {
         status = lf_error_set(err, LF_EUSAGE,
-                              "lf_lsq_nlopt: the start point is unusable (the residual "
+                              "NLopt: the start point is unusable (the residual "
                               "callback %s)",
                               rc > 0 ? "rejected it"
                                      : "returned non-finite values, or a sum of squares > "
@@ -367,7 +367,7 @@ int lf_lsq_nlopt(const lf_lsq_problem *pb, const char *algorithm, const lf_lsq_o
 
     o = nlopt_create(alg, n);
     if (!o) {
-        status = lf_error_set(err, LF_EINTERNAL, "lf_lsq_nlopt: nlopt_create(%s) failed",
+        status = lf_error_set(err, LF_EINTERNAL, "NLopt: nlopt_create(%s) failed",
                               alg_name);
         goto fail;
     }
@@ -391,7 +391,7 @@ int lf_lsq_nlopt(const lf_lsq_problem *pb, const char *algorithm, const lf_lsq_o
     }
     if (res <= 0) {
         status = lf_error_set(err, res == NLOPT_OUT_OF_MEMORY ? LF_EINTERNAL : LF_EUSAGE,
-                              "lf_lsq_nlopt: setting up NLopt %s failed (%s)", alg_name,
+                              "NLopt: setting up NLopt %s failed (%s)", alg_name,
                               nlopt_result_to_string(res));
         goto fail;
     }
@@ -411,14 +411,14 @@ int lf_lsq_nlopt(const lf_lsq_problem *pb, const char *algorithm, const lf_lsq_o
         snprintf(summary->message, sizeof summary->message,
                  "stopped: the residual callback failed (%d) (NLopt %s)", st.fatal, alg_name);
         status = lf_error_set(err, LF_EINTERNAL,
-                              "lf_lsq_nlopt: the residual callback failed (%d) after %d "
+                              "NLopt: the residual callback failed (%d) after %d "
                               "evaluations (NLopt %s)",
                               st.fatal, st.calls, alg_name);
         goto fail;
     }
     if (res == NLOPT_INVALID_ARGS || res == NLOPT_OUT_OF_MEMORY) {
         status = lf_error_set(err, res == NLOPT_OUT_OF_MEMORY ? LF_EINTERNAL : LF_EUSAGE,
-                              "lf_lsq_nlopt: NLopt %s refused to run (%s%s)", alg_name,
+                              "NLopt: NLopt %s refused to run (%s%s)", alg_name,
                               nlopt_result_to_string(res),
                               res == NLOPT_INVALID_ARGS
                                   ? ": it does not take this problem, e.g. LN_NEWUOA needs "
