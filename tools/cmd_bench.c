@@ -22,7 +22,9 @@ static void help(void)
            "                                 from tools/bench-fit-process.sh\n"
            "  threads                        OpenMP threads (set OMP_NUM_THREADS)\n\n"
            "--json prints {\"replay_ns_per_sample\":…, \"ssr_ns_per_sample\":…,\n"
-           "\"batched_ns_per_sample_per_set\":…, \"threads\":…, …}.\n");
+           "\"batched_ns_per_sample_per_set\":…, \"threads\":…, …}.\n\n"
+           "limits: --samples 10..1000000, --repeats 1..10001, --sets 1..4096, and about\n"
+           "a minute of work in all (samples x repeats <= 1e9; exit 64 beyond).\n");
 }
 
 int cmd_bench(int argc, char **argv)

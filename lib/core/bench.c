@@ -53,8 +53,23 @@ int lf_bench_run(const lf_bench_options *opt_in, lf_bench_result *res, lf_error 
         opt = *opt_in;
     else
         lf_bench_default_options(&opt);
-    if (opt.samples < 10 || opt.repeats < 1 || opt.sets < 1)
-        return lf_error_set(err, LF_EUSAGE, "benchmark: samples >= 10, repeats >= 1, sets >= 1");
+    /* bounded, so that a typing slip cannot ask for hours or gigabytes */
+    if (opt.samples < 10 || opt.samples > LF_BENCH_MAX_SAMPLES || opt.repeats < 1 ||
+        opt.repeats > LF_BENCH_MAX_REPEATS || opt.sets < 1 || opt.sets > LF_BENCH_MAX_SETS ||
+        opt.fit_repeats > LF_BENCH_MAX_REPEATS)
+        return lf_error_set(err, LF_EUSAGE,
+                            "benchmark: samples from 10 to %d, repeats and fit repeats up to %d, "
+                            "sets from 1 to %d (got samples %zu, repeats %zu, fit repeats %zu, "
+                            "sets %zu)",
+                            LF_BENCH_MAX_SAMPLES, LF_BENCH_MAX_REPEATS, LF_BENCH_MAX_SETS,
+                            opt.samples, opt.repeats, opt.fit_repeats, opt.sets);
+    if ((double)opt.samples * (double)opt.repeats > LF_BENCH_MAX_WORK ||
+        (double)opt.samples * (double)opt.sets * (double)(opt.repeats / 10 + 3) >
+            10.0 * LF_BENCH_MAX_WORK)
+        return lf_error_set(err, LF_EUSAGE,
+                            "benchmark: samples x repeats must stay below %.0e, and samples x "
+                            "sets x (repeats/10 + 3) below %.0e (about a minute of work)",
+                            LF_BENCH_MAX_WORK, 10.0 * LF_BENCH_MAX_WORK);
     memset(res, 0, sizeof *res);
     lf_synth_default_options(&so);
     so.rate = 200.0;

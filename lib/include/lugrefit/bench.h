@@ -17,10 +17,21 @@
 extern "C" {
 #endif
 
+/* Bounds of the options (LF_EUSAGE beyond them): a benchmark stays within
+ * about a minute of work and a few hundred MB, whatever is typed.  The
+ * work limits: samples x repeats <= LF_BENCH_MAX_WORK, and
+ * samples x sets x (repeats/10 + 3) <= 10 x LF_BENCH_MAX_WORK. */
+#define LF_BENCH_MAX_SAMPLES 1000000
+#define LF_BENCH_MAX_REPEATS 10001
+#define LF_BENCH_MAX_SETS 4096
+#define LF_BENCH_MAX_WORK 1e9
+
 typedef struct lf_bench_options {
-    size_t samples;  /* history length, default 12000 */
-    size_t repeats;  /* timed runs per figure, default 201 (odd: a true median) */
-    size_t sets;     /* parameter sets per batched call, default 256 */
+    size_t samples;  /* history length, default 12000; at most LF_BENCH_MAX_SAMPLES */
+    size_t repeats;  /* timed runs per figure, default 201 (odd: a true median);
+                        at most LF_BENCH_MAX_REPEATS, as fit_repeats */
+    size_t sets;     /* parameter sets per batched call, default 256; at most
+                        LF_BENCH_MAX_SETS */
     size_t fit_repeats; /* fits timed, default 9 (0 = skip the fit figure) */
 } lf_bench_options;
 
