@@ -2,10 +2,12 @@
 #include "lugrefit/effect.h"
 
 #include <dlfcn.h>
+#include <errno.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 
 #include "model/effects/catalogue.h"
 #include "model/registry_priv.h"
@@ -137,6 +139,8 @@ void lf_registry_free(lf_registry *reg)
 int lf_registry_load_plugin(lf_registry *reg, const char *path, lf_error *err)
 {
     typedef int (*reg_fn)(lf_registry *, lf_error *);
+    char local[4096];
+    const char *file = path;
     void *h;
     reg_fn fn;
     int rc;
@@ -145,7 +149,32 @@ int lf_registry_load_plugin(lf_registry *reg, const char *path, lf_error *err)
         return lf_error_set(err, LF_EINTERNAL, "lf_registry_load_plugin: NULL argument");
     if (reg->nhandle >= MAX_PLUGINS)
         return lf_error_set(err, LF_EUSAGE, "at most %d plugins", MAX_PLUGINS);
-    h = dlopen(path, RTLD_NOW | RTLD_LOCAL);
+    /* Only the file named is loaded: dlopen searches the library path
+     * (LD_LIBRARY_PATH, /usr/lib, ...) for a name without a slash, so such
+     * a name is taken relative to the current directory, as every other
+     * file argument is.  It must be a regular file (not a FIFO to block
+     * on, not a device). */
+    {
+        struct stat st;
+        if (!strchr(path, '/')) {
+            size_t n = strlen(path);
+            if (n + 3 > sizeof local)
+                return lf_error_set(err, LF_ENOINPUT, "%.200s...: the plugin's name is too long",
+                                    path);
+            memcpy(local, "./", 2);
+            memcpy(local + 2, path, n + 1);
+            file = local;
+        }
+        if (stat(file, &st) != 0)
+            return lf_error_set(err, LF_ENOINPUT, "%s: cannot load the plugin: %s", path,
+                                strerror(errno));
+        if (!S_ISREG(st.st_mode))
+            return lf_error_set(err, LF_ENOINPUT,
+                                "%s: cannot load the plugin: not a regular file (a plugin is a "
+                                "shared object, FILE.so)",
+                                path);
+    }
+    h = dlopen(file, RTLD_NOW | RTLD_LOCAL);
     if (!h) {
         const char *why = dlerror();
         return lf_error_set(err, LF_ENOINPUT, "%s: cannot load the plugin: %s", path,

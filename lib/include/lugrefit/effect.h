@@ -26,6 +26,9 @@
  *   8. after the whole record: post may transform the force series (e.g. a
  *      sensor delay shifts it in time).
  *
+ * A plugin is native code run with the user's privileges: see
+ * lf_registry_load_plugin for the trust model.
+ *
  * Every hook is optional (NULL = not used).  Hooks must be pure functions of
  * their arguments and the effect's own state (no globals, no I/O, no
  * printing) and must not fail: a parameter set they cannot use is rejected
@@ -140,7 +143,19 @@ int lf_registry_add(lf_registry *reg, const lf_effect_type *type, lf_error *err)
 /* Loads a plugin: dlopen(path) and calls its exported function
  *     int lugrefit_plugin_register(lf_registry *reg, lf_error *err);
  * which adds its effects with lf_registry_add.  LF_ENOINPUT if the file
- * cannot be loaded, LF_EUSAGE if the symbol is missing or it fails. */
+ * cannot be loaded (missing, not a regular file, not a shared object),
+ * LF_EUSAGE if the symbol is missing or it fails (a taken name, another
+ * ABI, an inconsistent parameter table).
+ *
+ * Trust: a plugin is native code.  Loading it runs its constructors and
+ * its register function inside the calling process, with that process's
+ * privileges (root's, if lugrefit runs as root), and its hooks run during
+ * every replay; nothing sandboxes it.  Load only files you would run as a
+ * program.  So that the file loaded is the one named, a path without a
+ * slash is taken relative to the current directory ("ripple.so" is
+ * "./ripple.so"); it is never searched for on the system's library path.
+ * The lugrefit program loads plugins only when --plugin is given, and not
+ * for --help. */
 int lf_registry_load_plugin(lf_registry *reg, const char *path, lf_error *err);
 
 /* Number of effects and effect i (NULL past the end), in catalogue order. */
