@@ -13,18 +13,25 @@
 
 int tool_fail(const lf_error *err)
 {
-    fprintf(stderr, "lugrefit: %s\n", err->msg[0] ? err->msg : lf_status_string(err->status));
+    /* The library escapes what it quotes from files; this is the last line
+     * of defence for anything else (a file name from the command line):
+     * one line, no terminal control sequences. */
+    char line[4 * sizeof err->msg + 8];
+    lf_text_escape(line, sizeof line, err->msg[0] ? err->msg : lf_status_string(err->status));
+    fprintf(stderr, "lugrefit: %s\n", line);
     return err->status ? err->status : LF_EINTERNAL;
 }
+
 
 int tool_usage_error(const char *cmd, const char *fmt, ...)
 {
     va_list ap;
-    fputs("lugrefit: ", stderr);
+    char msg[2048], line[4 * sizeof msg + 8];
     va_start(ap, fmt);
-    vfprintf(stderr, fmt, ap);
+    vsnprintf(msg, sizeof msg, fmt, ap);
     va_end(ap);
-    fprintf(stderr, " (see 'lugrefit %s --help')\n", cmd);
+    lf_text_escape(line, sizeof line, msg); /* it quotes the command line */
+    fprintf(stderr, "lugrefit: %s (see 'lugrefit %s --help')\n", line, cmd);
     return LF_EUSAGE;
 }
 
@@ -252,10 +259,14 @@ lf_registry *tool_registry(void) { return the_registry; }
 int tool_registry_init(int *argc, char **argv)
 {
     lf_error err = {0};
-    int i, j = 1;
+    int i, j = 1, help = 0;
     the_registry = lf_registry_alloc(&err);
     if (!the_registry)
         return tool_fail(&err);
+    /* --help only prints: no plugin (native code) is loaded for it */
+    for (i = 1; i < *argc; i++)
+        if (tool_is_help(argv[i]))
+            help = 1;
     for (i = 1; i < *argc; i++) {
         const char *path = NULL;
         if (strcmp(argv[i], "--plugin") == 0) {
@@ -268,7 +279,7 @@ int tool_registry_init(int *argc, char **argv)
             path = argv[i] + 9;
         }
         if (path) {
-            if (lf_registry_load_plugin(the_registry, path, &err) != LF_OK)
+            if (!help && lf_registry_load_plugin(the_registry, path, &err) != LF_OK)
                 return tool_fail(&err);
             continue;
         }

@@ -24,8 +24,10 @@ int cmd_compare(int argc, char **argv);
 int cmd_diagnose(int argc, char **argv);
 int cmd_effects(int argc, char **argv);
 
-/* Prints "lugrefit: MESSAGE" to stderr and returns the status (exit code). */
+/* Prints "lugrefit: MESSAGE" to stderr (control characters escaped) and
+ * returns the status (exit code). */
 int tool_fail(const lf_error *err);
+
 
 /* Prints "lugrefit: fmt..." plus a hint to run --help; returns LF_EUSAGE. */
 int tool_usage_error(const char *cmd, const char *fmt, ...)

@@ -1,4 +1,5 @@
 /* lugrefit — the command-line program: git-style subcommand dispatch. */
+#include <errno.h>
 #include <malloc.h>
 #include <stdio.h>
 #include <string.h>
@@ -42,7 +43,26 @@ static void usage(FILE *fp)
                 "70 internal/solver failure, 73 output cannot be created.\n");
 }
 
+/* A command's output is only delivered once stdout has taken it: a full
+ * disk or a closed device behind stdout is an output that could not be
+ * created (73), not a success. */
+static int finish_stdout(int rc)
+{
+    if (fflush(stdout) != 0 || ferror(stdout)) {
+        fprintf(stderr, "lugrefit: cannot write to standard output: %s\n", strerror(errno));
+        return rc != 0 ? rc : LF_ECANTCREAT;
+    }
+    return rc;
+}
+
+static int run(int argc, char **argv);
+
 int main(int argc, char **argv)
+{
+    return finish_stdout(run(argc, argv));
+}
+
+static int run(int argc, char **argv)
 {
     size_t i;
     /* Fits allocate and free buffers of a few MB per solver iteration; kept
@@ -77,7 +97,10 @@ int main(int argc, char **argv)
             tool_registry_free();
             return rc;
         }
-    fprintf(stderr, "lugrefit: unknown command '%s' (run 'lugrefit --help' for the list)\n",
-            argv[1]);
+    {
+        char name[256];
+        fprintf(stderr, "lugrefit: unknown command '%s' (run 'lugrefit --help' for the list)\n",
+                lf_text_escape(name, sizeof name, argv[1]));
+    }
     return LF_EUSAGE;
 }

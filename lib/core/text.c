@@ -1,5 +1,5 @@
-/* lugrefit — text from files and command lines made safe to echo (text.h). */
-#include "core/text.h"
+/* lugrefit — text from files and command lines made safe to echo (status.h). */
+#include "lugrefit/status.h"
 
 #include <stdio.h>
 #include <string.h>

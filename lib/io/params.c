@@ -11,7 +11,6 @@
 
 #include "lugrefit/atomic.h"
 #include "lugrefit/effect.h"
-#include "core/text.h"
 #include "io/input.h"
 
 static char *dupstr(const char *s)

@@ -7,7 +7,6 @@
 #include <string.h>
 
 #include "lugrefit/effect.h"
-#include "core/text.h"
 #include "model/registry_priv.h"
 
 static const lf_param_info lugre_base[LF_P_NBASE] = {

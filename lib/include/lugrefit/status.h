@@ -57,6 +57,25 @@ void lf_error_clear(lf_error *err);
 /* Prepends "prefix: " to an existing message (e.g. a file name).  NULL-safe. */
 void lf_error_prefix(lf_error *err, const char *prefix);
 
+/* Text from files and command lines made safe to echo in a one-line
+ * message.  Strings a user's files or flags carry (a model string, a unit,
+ * a "format" value, a file name) could otherwise break the line (a newline)
+ * or drive the terminal (an escape sequence: colours, a cleared screen, a
+ * retitled window).  lf_text_escape copies s with every control character
+ * written as an escape: \n \r \t, other C0 controls and DEL as \xNN, C1
+ * controls (U+0080..U+009F) as \u0080.., and bytes that are not UTF-8 as
+ * \xNN; printable UTF-8 is kept.  buf[size] is always NUL-terminated (size
+ * >= 1); what does not fit is cut at a character boundary and ends with
+ * "...".  s == NULL is written as "(null)".  Returns buf. */
+char *lf_text_escape(char *buf, size_t size, const char *s);
+
+/* As lf_text_escape for the first n bytes of s (NULs in them are \x00). */
+char *lf_text_escape_n(char *buf, size_t size, const char *s, size_t n);
+
+/* 1 when s[0..n) needs no escaping (valid UTF-8 without control
+ * characters), else 0. */
+int lf_text_is_clean(const char *s, size_t n);
+
 /* The library version string, e.g. "0.1.0"; static, never NULL. */
 const char *lf_version(void);
 
