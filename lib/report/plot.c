@@ -1,12 +1,17 @@
 /* lugrefit — PNG figures with PLplot (cairo "pngcairo" device).
  *
  * Each figure gets its own PLplot stream (plmkstrm … plend1), so a caller's
- * own PLplot stream is left alone.  The PNG goes to the temporary file of
- * an lf_atomic handle through a dup'ed descriptor (PLplot fcloses the FILE
- * it is given), is checked for the PNG signature and then renamed over the
- * path.  PLplot's interactive device prompt is never reached: the device is
- * checked first.  Its abort messages are silenced while we draw.
+ * own PLplot stream is left alone.  PLplot writes the PNG into memory (a
+ * cookie stream; PLplot fcloses the FILE it is given and ignores its own
+ * write errors), the whole image is then checked — signature, every
+ * chunk's length and CRC, IHDR first, IEND last and nothing after it — and
+ * only then written through an lf_atomic handle (opened before drawing, so
+ * that an output that cannot be created fails first), whose every byte is
+ * checked too.  A truncated or broken PNG is never kept.  PLplot's
+ * interactive device prompt is never reached: the device is checked first.
+ * Its abort messages are silenced while we draw.
  */
+#define _GNU_SOURCE /* fopencookie */
 #include "report/priv.h"
 
 #include <math.h>
@@ -36,7 +41,90 @@ enum {
 
 #define DIGIT_DROP 0.25 /* of the character height */
 
+/* The PNG in memory, as PLplot writes it. */
+typedef struct png_mem {
+    unsigned char *data;
+    size_t len, cap;
+    int oom;    /* an allocation failed: the image is incomplete */
+    int closed; /* PLplot closed the stream */
+} png_mem;
+
+static ssize_t mem_write(void *c, const char *buf, size_t n)
+{
+    png_mem *m = c;
+    if (m->oom)
+        return 0;
+    if (n > m->cap - m->len) {
+        size_t cap = m->cap ? m->cap : 65536;
+        unsigned char *d;
+        while (cap - m->len < n && cap < ((size_t)1 << 40))
+            cap *= 2;
+        if (cap - m->len < n || !(d = realloc(m->data, cap))) {
+            m->oom = 1;
+            return 0;
+        }
+        m->data = d;
+        m->cap = cap;
+    }
+    memcpy(m->data + m->len, buf, n);
+    m->len += n;
+    return (ssize_t)n;
+}
+
+static int mem_close(void *c)
+{
+    ((png_mem *)c)->closed = 1;
+    return 0;
+}
+
+/* CRC-32 of PNG chunks (ISO 3309, polynomial 0xedb88320). */
+static unsigned long png_crc(const unsigned char *p, size_t n)
+{
+    unsigned long c = 0xffffffffUL;
+    size_t i;
+    int k;
+    for (i = 0; i < n; i++) {
+        c ^= p[i];
+        for (k = 0; k < 8; k++)
+            c = (c >> 1) ^ (0xedb88320UL & (0UL - (c & 1UL)));
+    }
+    return c ^ 0xffffffffUL;
+}
+
+static unsigned long be32(const unsigned char *p)
+{
+    return ((unsigned long)p[0] << 24) | ((unsigned long)p[1] << 16) | ((unsigned long)p[2] << 8) |
+           (unsigned long)p[3];
+}
+
+/* NULL when p[0..n) is one complete PNG image, else what is wrong. */
+static const char *png_check(const unsigned char *p, size_t n)
+{
+    static const unsigned char sig[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
+    size_t off = 8;
+    int first = 1;
+    if (n < 8 || memcmp(p, sig, 8) != 0)
+        return "no PNG signature";
+    while (off + 12 <= n) {
+        unsigned long len = be32(p + off);
+        const unsigned char *type = p + off + 4;
+        if (len > 0x7fffffffUL || len > n - off - 12)
+            return "a chunk runs past the end (the image is truncated)";
+        if (be32(p + off + 8 + len) != png_crc(type, 4 + (size_t)len))
+            return "a chunk's CRC does not match";
+        if (first && (memcmp(type, "IHDR", 4) != 0 || len != 13))
+            return "the first chunk is not IHDR";
+        first = 0;
+        off += 12 + (size_t)len;
+        if (memcmp(type, "IEND", 4) == 0)
+            return off == n ? NULL : "bytes after the IEND chunk";
+    }
+    return "no IEND chunk (the image is truncated)";
+}
+
 typedef struct plot_ctx {
+    png_mem mem;
+    FILE *mfp;         /* the memory stream PLplot writes to */
     lf_atomic *a;
     PLINT prev, strm;
     int started;
@@ -130,8 +218,7 @@ static void set_cmap1(void)
 
 static int plot_begin(plot_ctx *pc, const char *path, int w, int h, lf_error *err)
 {
-    FILE *fp;
-    int fd;
+    static const cookie_io_functions_t io = {NULL, mem_write, NULL, mem_close};
     char geo[48];
 
     memset(pc, 0, sizeof *pc);
@@ -145,19 +232,17 @@ static int plot_begin(plot_ctx *pc, const char *path, int w, int h, lf_error *er
     pc->a = lf_atomic_open(path, err);
     if (!pc->a)
         return LF_ECANTCREAT;
-    fd = dup(fileno(lf_atomic_stream(pc->a)));
-    fp = fd >= 0 ? fdopen(fd, "wb") : NULL;
-    if (!fp) {
-        if (fd >= 0)
-            close(fd);
+    pc->mfp = fopencookie(&pc->mem, "w", io);
+    if (!pc->mfp) {
         lf_atomic_abort(pc->a);
         pc->a = NULL;
-        return lf_error_set(err, LF_ECANTCREAT, "%s: cannot open the figure for writing", path);
+        return lf_error_set(err, LF_EINTERNAL, "%s: out of memory for the figure", path);
     }
     plgstrm(&pc->prev);
     plmkstrm(&pc->strm);
     if (pc->strm < 0) {
-        fclose(fp);
+        fclose(pc->mfp);
+        free(pc->mem.data);
         lf_atomic_abort(pc->a);
         pc->a = NULL;
         return lf_error_set(err, LF_EINTERNAL, "PLplot could not create a plot stream");
@@ -165,7 +250,7 @@ static int plot_begin(plot_ctx *pc, const char *path, int w, int h, lf_error *er
     plsabort(quiet_abort);
     plsError(&pc->plerr, pc->plmsg); /* errors of this stream come back to us */
     plsdev("pngcairo");
-    plsfile(fp); /* PLplot closes it in plend1 */
+    plsfile(pc->mfp); /* PLplot closes it in plend1 */
     snprintf(geo, sizeof geo, "%dx%d", w, h);
     plsetopt("geometry", geo);
     set_colours();
@@ -176,34 +261,40 @@ static int plot_begin(plot_ctx *pc, const char *path, int w, int h, lf_error *er
     return LF_OK;
 }
 
-/* Ends the stream, checks the PNG, renames it over path. */
+/* Ends the stream, checks the PNG in memory, writes it to path. */
 static int plot_end(plot_ctx *pc, const char *path, int rc, lf_error *err)
 {
-    unsigned char sig[8];
-    static const unsigned char png_sig[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
-    int fd;
+    const char *bad;
     if (pc->started) {
         plend1();
         plsstrm(pc->prev);
         plsabort(NULL);
         pc->started = 0;
     }
-    if (!pc->a)
+    if (pc->mfp && !pc->mem.closed)
+        fclose(pc->mfp); /* PLplot did not get as far as closing it */
+    pc->mfp = NULL;
+    if (!pc->a) {
+        free(pc->mem.data);
         return rc != LF_OK ? rc : LF_EINTERNAL;
+    }
     if (rc == LF_OK && pc->plerr)
         rc = lf_error_set(err, LF_EINTERNAL, "%s: PLplot failed: %s", path,
                           pc->plmsg[0] ? pc->plmsg : "(no message)");
+    if (rc == LF_OK && pc->mem.oom)
+        rc = lf_error_set(err, LF_EINTERNAL, "%s: out of memory drawing the figure", path);
+    if (rc == LF_OK && (bad = png_check(pc->mem.data, pc->mem.len)) != NULL)
+        rc = lf_error_set(err, LF_EINTERNAL, "%s: PLplot did not produce a whole PNG image (%s)",
+                          path, bad);
     if (rc != LF_OK) {
         lf_atomic_abort(pc->a);
         pc->a = NULL;
+        free(pc->mem.data);
         return rc;
     }
-    fd = fileno(lf_atomic_stream(pc->a));
-    if (pread(fd, sig, sizeof sig, 0) != (ssize_t)sizeof sig || memcmp(sig, png_sig, 8) != 0) {
-        lf_atomic_abort(pc->a);
-        pc->a = NULL;
-        return lf_error_set(err, LF_ECANTCREAT, "%s: PLplot did not produce a PNG image", path);
-    }
+    lf_atomic_write(pc->a, pc->mem.data, pc->mem.len);
+    free(pc->mem.data);
+    pc->mem.data = NULL;
     rc = lf_atomic_commit(pc->a, err);
     pc->a = NULL;
     return rc;
