@@ -8,6 +8,7 @@
 #include <time.h>
 #include <unistd.h>
 
+#include "lugrefit/atomic.h"
 #include "lugrefit/effect.h"
 #include "lugrefit/units.h"
 
@@ -128,6 +129,7 @@ int tool_load_history(const char *path, const tool_data_flags *df, int require_f
     int rc;
 
     *out = NULL;
+    (void)lf_atomic_protect(path, NULL); /* no output of this run may replace it */
     lf_csv_default_options(&opt);
     opt.require_force = require_force;
     if (df->units && (rc = lf_csv_parse_units_flag(df->units, &opt, &units_store, err)) != LF_OK)
@@ -279,6 +281,7 @@ int tool_registry_init(int *argc, char **argv)
             path = argv[i] + 9;
         }
         if (path) {
+            (void)lf_atomic_protect(path, NULL);
             if (!help && lf_registry_load_plugin(the_registry, path, &err) != LF_OK)
                 return tool_fail(&err);
             continue;
@@ -303,6 +306,7 @@ lf_model *tool_model_alloc(const char *spec, lf_error *err)
 
 lf_paramset *tool_params_read(const char *path, lf_error *err)
 {
+    (void)lf_atomic_protect(path, NULL); /* an input: no output may replace it */
     return lf_paramset_read_with(the_registry, path, err);
 }
 

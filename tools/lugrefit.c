@@ -1,10 +1,12 @@
 /* lugrefit — the command-line program: git-style subcommand dispatch. */
 #include <errno.h>
 #include <malloc.h>
+#include <signal.h>
 #include <stdio.h>
 #include <string.h>
 
 #include "common.h"
+#include "lugrefit/atomic.h"
 #include "lugrefit/status.h"
 
 typedef struct {
@@ -55,10 +57,37 @@ static int finish_stdout(int rc)
     return rc;
 }
 
+/* An interrupted run removes its temporary output files, then dies of the
+ * same signal (so the caller sees how it ended). */
+static void on_fatal_signal(int sig)
+{
+    lf_atomic_cleanup_signal();
+    signal(sig, SIG_DFL);
+    raise(sig);
+}
+
+static void catch_fatal_signals(void)
+{
+    static const int sigs[] = {SIGINT, SIGTERM, SIGHUP, SIGQUIT, SIGPIPE, SIGXFSZ, SIGALRM};
+    struct sigaction sa;
+    size_t k;
+    memset(&sa, 0, sizeof sa);
+    sa.sa_handler = on_fatal_signal;
+    sigemptyset(&sa.sa_mask);
+    for (k = 0; k < sizeof sigs / sizeof *sigs; k++) {
+        struct sigaction old;
+        /* a signal ignored by the caller (nohup, a pipeline) stays ignored */
+        if (sigaction(sigs[k], NULL, &old) == 0 && old.sa_handler == SIG_IGN)
+            continue;
+        sigaction(sigs[k], &sa, NULL);
+    }
+}
+
 static int run(int argc, char **argv);
 
 int main(int argc, char **argv)
 {
+    catch_fatal_signals();
     return finish_stdout(run(argc, argv));
 }
 
