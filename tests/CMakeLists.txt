@@ -33,7 +33,14 @@ target_include_directories(lf_plugin_ripple PRIVATE ${PROJECT_SOURCE_DIR}/lib/in
 target_link_libraries(lf_plugin_ripple PRIVATE lugrefit_warnings)
 set_target_properties(lf_plugin_ripple PROPERTIES PREFIX "" OUTPUT_NAME ripple
   LIBRARY_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/plugin)
+# A plugin whose constructor leaves a mark (when does a plugin's code run?).
+add_library(lf_plugin_constructor MODULE ${CMAKE_CURRENT_SOURCE_DIR}/plugin/constructor.c)
+target_include_directories(lf_plugin_constructor PRIVATE ${PROJECT_SOURCE_DIR}/lib/include)
+target_link_libraries(lf_plugin_constructor PRIVATE lugrefit_warnings)
+set_target_properties(lf_plugin_constructor PROPERTIES PREFIX "" OUTPUT_NAME constructor
+  LIBRARY_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/plugin)
 add_test(NAME cli_plugin
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/plugin.sh $<TARGET_FILE:lugrefit_cli>
                  ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/cli-work/plugin
-                 $<TARGET_FILE:lf_plugin_ripple> $<TARGET_FILE:lugrefit>)
+                 $<TARGET_FILE:lf_plugin_ripple> $<TARGET_FILE:lugrefit>
+                 $<TARGET_FILE:lf_plugin_constructor>)

@@ -1,12 +1,14 @@
 #!/usr/bin/env bash
 # End-to-end: a user's effect loaded with --plugin (the worked example
 # tests/plugin/ripple.c): listed by `effects`, synthesised, fitted back.
-# usage: plugin.sh LUGREFIT_BIN SRC_DIR WORK_DIR PLUGIN_SO OTHER_SO
+# usage: plugin.sh LUGREFIT_BIN SRC_DIR WORK_DIR PLUGIN_SO OTHER_SO MARK_SO
 #   PLUGIN_SO: the ripple plugin; OTHER_SO: a shared object that is not a
-#   plugin (no lugrefit_plugin_register), e.g. liblugrefit itself.
+#   plugin (no lugrefit_plugin_register), e.g. liblugrefit itself; MARK_SO:
+#   tests/plugin/constructor.c, whose constructor creates $LF_PLUGIN_MARKER.
 set -u
-BIN=$1 SRC=$2 W=$3 PLUG=$4 OTHER=$5
+BIN=$1 SRC=$2 W=$3 PLUG=$4 OTHER=$5 MARK=${6:-}
 rm -rf "$W" && mkdir -p "$W" && cd "$W" || exit 1
+. "$SRC/tests/support/wrapper.sh"
 pass=0 fail=0
 ok() { pass=$((pass + 1)); echo "ok   - $1"; }
 bad() { fail=$((fail + 1)); echo "FAIL - $1"; }
@@ -82,6 +84,28 @@ check "--plugin without a file: 64" '[ $(code "$BIN" effects --plugin) = 64 ]'
 check "effects with an unknown name: 64" '[ $(code "$BIN" effects nosuch) = 64 ]'
 check "effects with an unknown option: 64" '[ $(code "$BIN" effects --bogus) = 64 ]'
 check "effects --help: 0" '[ $(code "$BIN" effects --help) = 0 ]'
+
+# the trust model (README "Files and safety"): a plugin's code runs only
+# when --plugin is given and the command does work, never for --help, and
+# only the file named is loaded
+if [ -n "$MARK" ]; then
+  rm -f mark
+  LF_PLUGIN_MARKER=$W/mark "$BIN" replay --plugin "$MARK" --help > /dev/null 2>err.txt
+  check "--help with a plugin: exit 0" '[ $? = 0 ]'
+  check "... and the plugin's constructor did not run" '[ ! -e mark ]'
+  LF_PLUGIN_MARKER=$W/mark "$BIN" fit --help --plugin="$MARK" > /dev/null 2>err.txt
+  check "--help before --plugin= neither" '[ ! -e mark ]'
+  LF_PLUGIN_MARKER=$W/mark "$BIN" effects --plugin "$MARK" > /dev/null 2>err.txt
+  check "effects --plugin: the constructor ran (the check above can see it)" '[ -e mark ]'
+fi
+mkdir -p here && cp "$PLUG" here/ripple.so
+check "a plugin named without a slash is taken from the current directory" \
+  '[ "$(cd here && code "$BIN" effects --plugin ripple.so ripple)" = 0 ]'
+check "a bare name is never searched on the library path (libm.so.6): 66" \
+  '[ $(code "$BIN" effects --plugin libm.so.6) = 66 ] && grep -q "libm.so.6: cannot load the plugin: No such file" err.txt'
+mkfifo fifo.so
+check "a FIFO as a plugin: 66 at once, not a hang" \
+  '[ $(code timeout 20 "$BIN" effects --plugin ./fifo.so) = 66 ] && grep -q "not a regular file" err.txt'
 
 echo "# $pass passed, $fail failed"
 [ "$fail" = 0 ]

@@ -1,6 +1,9 @@
 # Shared helpers for the end-to-end scripts in tests/cli/ (sourced, not run).
-# Each script sets WORK (its scratch folder) before sourcing this file, uses
-# the helpers below, and ends with `finish`.
+# Each script sets WORK (its scratch folder) and BIN before sourcing this
+# file from WORK, uses the helpers below, and ends with `finish`.
+# LUGREFIT_TEST_WRAPPER (tests/support/wrapper.sh) runs the program under
+# another command, e.g. valgrind.
+. "$(dirname "${BASH_SOURCE[0]}")/wrapper.sh"
 pass=0
 fail=0
 ok() { pass=$((pass + 1)); echo "ok   - $1"; }
@@ -33,6 +36,8 @@ jget() { python3 -c "import json,sys; print(json.load(open('$1'))$2)"; }
 is_png() { [ -s "$1" ] && [ "$(head -c 8 "$1" | od -An -tx1 | tr -d ' \n')" = 89504e470d0a1a0a ]; }
 # nothing temporary or partial left in a folder
 no_leftovers() { ! ls -A "$1" | grep -q -E '\.tmp|^partial'; }
+# sha256 of a file (to show it was not touched)
+sum_of() { sha256sum "$1" | cut -d' ' -f1; }
 finish() {
     echo "$pass passed, $fail failed"
     [ "$fail" = 0 ]
