@@ -214,13 +214,9 @@ int cmd_surface(int argc, char **argv)
             goto done;
         }
     }
-    if (out_png) {
-        lf_atomic *probe = lf_atomic_open(out_png, &err);
-        if (!probe) {
-            rc = tool_fail(&err);
-            goto done;
-        }
-        lf_atomic_abort(probe);
+    if (out_png && lf_atomic_check(out_png, &err) != LF_OK) {
+        rc = tool_fail(&err);
+        goto done;
     }
 
     if ((rc = tool_load_history(data, &df, 1, &h, &err)) != LF_OK) {

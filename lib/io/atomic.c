@@ -127,8 +127,10 @@ static ssize_t cookie_write(void *c, const char *buf, size_t n)
 {
     lf_atomic *a = c;
     size_t done = 0;
-    if (a->write_errno)
-        return 0; /* an error already: nothing more goes out */
+    if (a->write_errno) {
+        errno = a->write_errno; /* an error already: nothing more goes out */
+        return 0;
+    }
     while (done < n) {
         ssize_t w = write(a->fd, buf + done, n - done);
         if (w < 0) {
@@ -443,6 +445,27 @@ fail:
     return NULL;
 }
 
+int lf_atomic_check(const char *path, lf_error *err)
+{
+    struct stat st;
+    lf_atomic *a;
+    /* an existing device or FIFO is not opened: a FIFO's reader would take
+     * the close for the end of the output */
+    if (path && *path && strcmp(path, "-") != 0 && stat(path, &st) == 0 &&
+        (S_ISCHR(st.st_mode) || S_ISFIFO(st.st_mode))) {
+        if (is_protected(&st))
+            return lf_error_set(err, LF_ECANTCREAT,
+                                "%s: is an input of this command; refusing to write an output "
+                                "over it",
+                                path);
+        return LF_OK;
+    }
+    if (!(a = lf_atomic_open(path, err)))
+        return LF_ECANTCREAT;
+    lf_atomic_abort(a);
+    return LF_OK;
+}
+
 FILE *lf_atomic_stream(lf_atomic *a) { return a ? a->fp : NULL; }
 
 void lf_atomic_write(lf_atomic *a, const void *data, size_t n)
@@ -469,11 +492,16 @@ int lf_atomic_commit(lf_atomic *a, lf_error *err)
     if (!e && !a->direct) {
         /* the target must still be something it is right to replace */
         struct stat st;
-        if (lstat(a->target, &st) == 0 &&
-            (!S_ISREG(st.st_mode) || is_protected(&st))) {
-            lf_error_set(err, LF_ECANTCREAT,
-                         "%s: became a %s while the output was written; it is left alone",
-                         a->path, S_ISREG(st.st_mode) ? "protected input" : "special file");
+        if (lstat(a->target, &st) == 0 && (!S_ISREG(st.st_mode) || is_protected(&st))) {
+            if (S_ISREG(st.st_mode))
+                lf_error_set(err, LF_ECANTCREAT,
+                             "%s: is an input of this command; refusing to write an output over it",
+                             a->path);
+            else
+                lf_error_set(err, LF_ECANTCREAT,
+                             "%s: became a special file while the output was written; it is "
+                             "left alone",
+                             a->path);
             unlink(a->tmp);
             atomic_free(a);
             return LF_ECANTCREAT;

@@ -59,6 +59,12 @@ typedef struct lf_atomic lf_atomic;
  * not be NULL. */
 lf_atomic *lf_atomic_open(const char *path, lf_error *err);
 
+/* Whether an output at path would be accepted now, without writing it:
+ * LF_OK, or LF_ECANTCREAT with the reason.  For a file it creates and
+ * removes the temporary file; an existing device or FIFO is not opened
+ * (closing a FIFO would end its reader's input). */
+int lf_atomic_check(const char *path, lf_error *err);
+
 /* The stream to write to; owned by the handle.  Do not fclose it. */
 FILE *lf_atomic_stream(lf_atomic *a);
 
