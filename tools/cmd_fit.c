@@ -223,6 +223,8 @@ static int write_report_and_plots(const char *report, const char *plots, const l
     free(cmd);
     if (rc != LF_OK) {
         lf_atomic_abort(a);
+        if (rc == LF_ECANTCREAT)
+            lf_error_prefix(err, report); /* the report's name with the cause */
         return rc;
     }
     return lf_atomic_commit(a, err);

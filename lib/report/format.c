@@ -1,6 +1,8 @@
 /* lugrefit — report helpers: scales, number formatting, labels. */
 #include "report/priv.h"
 
+#include <errno.h>
+
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -146,8 +148,10 @@ void rp_axis_label(const lf_scan_result *r, size_t k, char *buf, size_t size)
 
 int rp_stream_check(FILE *fp, lf_error *err)
 {
+    errno = 0;
     if (fflush(fp) != 0 || ferror(fp))
-        return lf_error_set(err, LF_ECANTCREAT, "writing the output failed");
+        return lf_error_set(err, LF_ECANTCREAT, "cannot write the output: %s",
+                            errno ? strerror(errno) : "write error");
     return LF_OK;
 }
 
