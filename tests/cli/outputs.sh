@@ -1,0 +1,193 @@
+#!/usr/bin/env bash
+# End-to-end: what an output flag may do to the path it is given (issue 13,
+# README "Files and safety").  Every output flag of every command is tried
+# on a device node (as root: a node made here with mknod), a FIFO with and
+# without a reader, a symbolic link, an input of the same command, a file
+# with a mode of its own, a full device, a file-size limit; then signals
+# and the leftovers of a killed run.
+# usage: outputs.sh LUGREFIT_BIN SRC_DIR WORK_DIR
+set -u
+BIN=$1 SRC=$2 W=$3
+case $BIN in /*) ;; *) BIN=$(cd "$(dirname "$BIN")" && pwd)/$(basename "$BIN") ;; esac
+rm -rf "$W" && mkdir -p "$W" && cd "$W" || exit 1
+WORK=$W
+# fontconfig (through the cairo PNG driver) keeps its cache until exit
+printf 'leak:libfontconfig\nleak:libcairo\nleak:libpango\n' > "$W/lsan.supp"
+export LSAN_OPTIONS="suppressions=$W/lsan.supp${LSAN_OPTIONS:+:$LSAN_OPTIONS}"
+. "$SRC/tests/support/clitest.sh"
+
+cat > p.json <<'J'
+{"format": "lugrefit-params/1", "model": "lugre",
+ "parameters": {"sigma0": {"value": 1.5762e9, "unit": "N/m"},
+  "sigma1": {"value": 2.0e5, "unit": "N.s/m"}, "sigma2": {"value": 1.7513e5, "unit": "N.s/m"},
+  "Fc": {"value": 53240, "unit": "N"}, "Fs": {"value": 62275, "unit": "N"},
+  "vs": {"value": 0.003048, "unit": "m/s"}}}
+J
+"$BIN" synth --params p.json --duration 6 --noise 300N --seed 5 -o d.csv 2>/dev/null
+# and one with a force offset, so that diagnose has something to write
+python3 -c "
+import json; d = json.load(open('p.json')); d['model'] = 'lugre+offset'
+d['parameters']['F0'] = {'value': 3000, 'unit': 'N'}; json.dump(d, open('po.json', 'w'))"
+"$BIN" synth --params po.json --duration 6 --noise 300N --seed 5 -o dd.csv 2>/dev/null
+check_eval "two small tests to work on" '[ -s d.csv ] && [ -s dd.csv ]'
+root=0
+[ "$(id -u)" = 0 ] && root=1
+
+# NAME|COMMAND with @ for the output path|an input of the same command
+cases=(
+  "replay -o|replay d.csv --params p.json -o @|d.csv"
+  "replay --plot|replay d.csv --params p.json --plot @|p.json"
+  "surface -o|surface d.csv --params p.json --vary Fc=4e4:6e4:3 -o @|d.csv"
+  "surface --plot|surface d.csv --params p.json --vary Fc=4e4:6e4:3 --plot @|p.json"
+  "fit -o|fit d.csv -o @|d.csv"
+  "fit --report|fit d.csv --report @|d.csv"
+  "diagnose -o|diagnose dd.csv --params p.json --candidates offset -o @|p.json"
+  "synth -o|synth --params p.json --duration 1 -o @|p.json"
+)
+run_case() { # template path -> runs it, output in out.txt/err.txt, echoes the exit code
+  local cmd=${1//@/$2}
+  # shellcheck disable=SC2086
+  timeout 600 "$BIN" $cmd --quiet > out.txt 2> err.txt
+  echo $?
+}
+
+for c in "${cases[@]}"; do
+  IFS='|' read -r name tmpl input <<< "$c"
+  rm -rf case && mkdir case
+  # a device node
+  if [ $root = 1 ] && mknod case/node c 1 3 2>/dev/null; then
+    rc=$(run_case "$tmpl" case/node)
+    check_eval "$name on a device node (root): written into (exit $rc), still a device" \
+      '[ "$rc" = 0 ] && [ -c case/node ]'
+  else
+    rc=$(run_case "$tmpl" /dev/null)
+    check_eval "$name on /dev/null: written into (exit $rc), still a device" \
+      '[ "$rc" = 0 ] && [ -c /dev/null ]'
+  fi
+  # a FIFO without a reader: refused at once, no waiting
+  mkfifo case/fifo
+  rc=$(run_case "$tmpl" case/fifo)
+  check_eval "$name on a FIFO without a reader: 73 at once, still a FIFO" \
+    '[ "$rc" = 73 ] && [ -p case/fifo ] && grep -q "has no reader" err.txt'
+  # a FIFO with a reader: written into
+  cat case/fifo > case/fifo.got &
+  reader=$!
+  sleep 0.2
+  rc=$(run_case "$tmpl" case/fifo)
+  for _ in $(seq 1 100); do kill -0 $reader 2>/dev/null || break; sleep 0.05; done
+  kill $reader 2>/dev/null # a run that never opened the FIFO leaves the reader waiting
+  wait $reader 2>/dev/null
+  check_eval "$name on a FIFO with a reader: written into (exit $rc), still a FIFO" \
+    '[ "$rc" = 0 ] && [ -p case/fifo ] && [ -s case/fifo.got ]'
+  # a symbolic link to a file: the file is replaced, the link stays
+  echo old > case/target
+  ln -s target case/link
+  rc=$(run_case "$tmpl" case/link)
+  check_eval "$name on a symbolic link: followed (exit $rc), still a link, target rewritten" \
+    '[ "$rc" = 0 ] && [ -L case/link ] && [ -s case/target ] && ! grep -qx old case/target'
+  # a dangling link: refused, left as it is
+  ln -s nowhere case/dangling
+  rc=$(run_case "$tmpl" case/dangling)
+  check_eval "$name on a dangling link: 73, still a link" '[ "$rc" = 73 ] && [ -L case/dangling ]'
+  # an input of the same command (directly, and through a link)
+  before=$(sum_of "$input")
+  rc=$(run_case "$tmpl" "$input")
+  check_eval "$name over its own input $input: 73, input untouched" \
+    '[ "$rc" = 73 ] && [ "$(sum_of "$input")" = "$before" ] && grep -q "is an input of this command" err.txt'
+  ln -s "../$input" case/to-input
+  rc=$(run_case "$tmpl" case/to-input)
+  check_eval "$name over a link to its input: 73, input untouched" \
+    '[ "$rc" = 73 ] && [ "$(sum_of "$input")" = "$before" ]'
+  # a mode of its own is kept; a new file follows the umask
+  echo old > case/mine && chmod 0604 case/mine
+  rc=$(run_case "$tmpl" case/mine)
+  check_eval "$name over a file of mode 0604: replaced (exit $rc), mode kept" \
+    '[ "$rc" = 0 ] && [ "$(stat -c %a case/mine)" = 604 ]'
+  rc=$( (umask 0077; run_case "$tmpl" case/new) )
+  check_eval "$name to a new file under umask 077: mode 600" \
+    '[ "$rc" = 0 ] && [ "$(stat -c %a case/new)" = 600 ]'
+  # a full device: 73 with the cause and the name
+  rc=$(run_case "$tmpl" /dev/full)
+  check_eval "$name on /dev/full: 73, 'No space left on device' and the name" \
+    '[ "$rc" = 73 ] && grep -q "^lugrefit: /dev/full: cannot write the output: No space left on device" err.txt'
+  check_eval "$name: nothing temporary left" 'no_leftovers case && no_leftovers .'
+done
+
+# the directories of --plots: their files obey the same rules
+rm -rf figs && mkdir figs && mkfifo figs/fit-1-force.png
+rc=$(run_case "fit d.csv --plots @" figs)
+check_eval "fit --plots DIR with a FIFO in the figure's place: 73, still a FIFO" \
+  '[ "$rc" = 73 ] && [ -p figs/fit-1-force.png ]'
+rm -rf figs && mkdir figs && echo old > keep.png && ln -s ../keep.png figs/fit-1-force.png
+rc=$(run_case "fit d.csv --plots @" figs)
+check_eval "fit --plots DIR with a link in the figure's place: followed, still a link" \
+  '[ "$rc" = 0 ] && [ -L figs/fit-1-force.png ] && is_png keep.png'
+rm -rf dfigs && mkdir dfigs && ln -s ../d.csv dfigs/diagnose-residual-time.png
+before=$(sum_of d.csv)
+rc=$(run_case "diagnose d.csv --params p.json --candidates offset --plots @" dfigs)
+check_eval "diagnose --plots DIR with a figure linked to the input: 73, input untouched" \
+  '[ "$rc" = 73 ] && [ "$(sum_of d.csv)" = "$before" ]'
+# synth writes OUT.truth.json too
+echo keep > s.truth.json && ln -sf s.truth.json l.truth.json
+rc=$(run_case "synth --params p.json --duration 1 -o @" l.csv)
+check_eval "synth: OUT.truth.json as a link is followed" '[ "$rc" = 0 ] && [ -L l.truth.json ] && grep -q format s.truth.json'
+cp p.json q.truth.json
+before=$(sum_of q.truth.json)
+rc=$(run_case "synth --params q.truth.json --duration 1 -o @" q.csv)
+check_eval "synth whose OUT.truth.json is its --params input: 73, input untouched, no OUT.csv" \
+  '[ "$rc" = 73 ] && [ "$(sum_of q.truth.json)" = "$before" ] && [ ! -e q.csv ]'
+check_eval "'-' as an output: 73 with the reason" \
+  '[ $(code "$BIN" replay d.csv --params p.json -o -) = 73 ] && grep -q "give a file name" err.txt'
+check_eval "a directory as an output: 73" '[ $(code "$BIN" replay d.csv --params p.json -o figs) = 73 ]'
+
+# a file-size limit: the write fails (EFBIG) with the signal ignored, or the
+# signal ends the run; either way no partial file and no temporary file
+echo old > big.csv
+rc=$( (ulimit -f 64; trap '' XFSZ; "$BIN" replay d.csv --params p.json -o big.csv --quiet > /dev/null 2> err.txt; echo $?) )
+check_eval "file-size limit (SIGXFSZ ignored): 73 'File too large', the old file kept" \
+  '[ "$rc" = 73 ] && grep -q "File too large" err.txt && [ "$(cat big.csv)" = old ]'
+rc=$( (ulimit -f 64; "$BIN" replay d.csv --params p.json -o big.csv --quiet > /dev/null 2> /dev/null; echo $?) )
+check_eval "file-size limit (SIGXFSZ): killed by the signal (exit $rc), old file kept, no temporary file" \
+  '[ "$rc" = 153 ] && [ "$(cat big.csv)" = old ] && no_leftovers .'
+
+# signals: the temporary file of an output being written is removed
+# (env --default-signal: a background job of a script starts with SIGINT
+# ignored, and lugrefit leaves an ignored signal ignored)
+"$BIN" synth --params p.json --duration 60 --rate 1000 --seed 2 -o long.csv 2>/dev/null
+for sig in INT TERM HUP; do
+  rm -f grid.csv
+  env --default-signal=INT "$BIN" surface long.csv --params p.json --vary Fc=3e4:7e4:400 --vary vs=1e-4:1e-1:400:log \
+    -o grid.csv --quiet > /dev/null 2>&1 &
+  pid=$!
+  for _ in $(seq 1 400); do
+    ls grid.csv.lugrefit-*.tmp > /dev/null 2>&1 && break
+    sleep 0.05
+  done
+  seen=$(ls grid.csv.lugrefit-*.tmp 2>/dev/null | wc -l)
+  kill -s "$sig" $pid
+  wait $pid
+  rc=$?
+  check_eval "SIG$sig during surface -o: the run ends by the signal (exit $rc), its temporary file ($seen seen) is gone" \
+    '[ "$seen" = 1 ] && [ "$rc" -gt 128 ] && no_leftovers . && [ ! -e grid.csv ]'
+done
+# a killed run (SIGKILL cannot be caught) leaves a recognisable file ...
+"$BIN" surface long.csv --params p.json --vary Fc=3e4:7e4:400 --vary vs=1e-4:1e-1:400:log \
+  -o grid.csv --quiet > /dev/null 2>&1 &
+pid=$!
+for _ in $(seq 1 400); do
+  ls grid.csv.lugrefit-*.tmp > /dev/null 2>&1 && break
+  sleep 0.05
+done
+kill -s KILL $pid
+wait $pid 2>/dev/null
+left=$(ls grid.csv.lugrefit-$pid-*.tmp 2>/dev/null | wc -l)
+check_eval "SIGKILL: the leftover is named grid.csv.lugrefit-$pid-XXXXXX.tmp" '[ "$left" = 1 ]'
+echo stale > other.csv.lugrefit-999999999-abcdef.tmp
+# ... which the next run writing grid.csv removes (its process is gone)
+"$BIN" surface d.csv --params p.json --vary Fc=4e4:6e4:3 -o grid.csv --quiet > /dev/null 2>&1
+check_eval "the next run writing grid.csv removes it" \
+  '[ -s grid.csv ] && [ -z "$(ls grid.csv.lugrefit-*.tmp 2>/dev/null)" ]'
+check_eval "... and leaves another output's files alone" '[ -e other.csv.lugrefit-999999999-abcdef.tmp ]'
+rm -f other.csv.lugrefit-999999999-abcdef.tmp
+
+finish
