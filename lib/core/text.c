@@ -63,7 +63,11 @@ static size_t escape_one(const unsigned char *s, size_t n, char out[12], size_t 
         return (size_t)snprintf(out, 12, "\\t");
     if (cp < 0x20 || cp == 0x7f)
         return (size_t)snprintf(out, 12, "\\x%02lx", cp);
-    if (cp >= 0x80 && cp <= 0x9f)
+    /* C1 controls, and the invisible characters that make a message lie
+     * about what the file holds: a byte-order mark inside the text, zero
+     * widths, bidirectional overrides, line and paragraph separators */
+    if ((cp >= 0x80 && cp <= 0x9f) || cp == 0xfeff || (cp >= 0x200b && cp <= 0x200f) ||
+        (cp >= 0x2028 && cp <= 0x202e) || (cp >= 0x2060 && cp <= 0x2069))
         return (size_t)snprintf(out, 12, "\\u%04lx", cp);
     memcpy(out, s, len);
     return len;

@@ -546,8 +546,17 @@ static void parse_cell(reader *r, size_t k, span v)
     errno = 0;
     x = strtod(num, &end);
     if (end == num || end != num + v.n) {
-        fail_field(r, k, LF_EDATA, "cannot read '%s' as a number in column '%s'",
-                   snippet(cell, sizeof cell, v.p, v.n), col_name(r, k, name, sizeof name));
+        /* a row written with another separator than the header's */
+        const char *other = r->delim != ';' && memchr(v.p, ';', v.n)     ? "';'"
+                            : r->delim != '\t' && memchr(v.p, '\t', v.n) ? "a tab"
+                            : r->delim != ',' && r->delim != ';' && memchr(v.p, ',', v.n)
+                                ? "','"
+                                : NULL;
+        fail_field(r, k, LF_EDATA, "cannot read '%s' as a number in column '%s'%s%s%s%s",
+                   snippet(cell, sizeof cell, v.p, v.n), col_name(r, k, name, sizeof name),
+                   other ? " (this row seems to be separated by " : "", other ? other : "",
+                   other ? ", the header by " : "",
+                   other ? (r->delim == ',' ? "',')" : r->delim == ';' ? "';')" : "a tab)") : "");
         return;
     }
     if (isnan(x)) {
@@ -1053,7 +1062,7 @@ int lf_csv_parse_units_flag(const char *spec, lf_csv_options *opt, char **storag
     strcpy(copy, spec);
     tmp = *opt;
     for (item = copy; item; item = next) {
-        char *eq, *key, *val, known[128];
+        char *eq, *key, *val, known[128], ek[160], ev[160];
         span ks, vs;
         int role;
         lf_dimension dim;
@@ -1065,8 +1074,8 @@ int lf_csv_parse_units_flag(const char *spec, lf_csv_options *opt, char **storag
             continue; /* tolerate "a=b,,c=d" and a trailing comma */
         eq = strchr(item, '=');
         if (!eq) {
-            status = lf_error_set(err, LF_EUSAGE, "--units: '%s' is not COLUMN=UNIT (%s)", item,
-                                  usage);
+            status = lf_error_set(err, LF_EUSAGE, "--units: '%s' is not COLUMN=UNIT (%s)",
+                                  lf_text_escape(ek, sizeof ek, item), usage);
             goto fail;
         }
         *eq = '\0';
@@ -1076,6 +1085,9 @@ int lf_csv_parse_units_flag(const char *spec, lf_csv_options *opt, char **storag
         key[ks.n] = '\0';
         val = (char *)vs.p;
         val[vs.n] = '\0';
+        /* as they may be echoed: escaped */
+        key = lf_text_escape(ek, sizeof ek, key);
+        lf_text_escape(ev, sizeof ev, val);
         role = role_of(ks);
         if (role < 0) {
             status = lf_error_set(err, LF_EUSAGE,
@@ -1097,14 +1109,14 @@ int lf_csv_parse_units_flag(const char *spec, lf_csv_options *opt, char **storag
         }
         if (lf_unit_lookup(val, &dim, NULL) != 0) {
             status = lf_error_set(err, LF_EUSAGE,
-                                  "--units %s=%s: unknown unit '%s' (%s units: %s)", key, val,
-                                  val, lf_dimension_name(roles[role].dim), known);
+                                  "--units %s=%s: unknown unit '%s' (%s units: %s)", key, ev,
+                                  ev, lf_dimension_name(roles[role].dim), known);
             goto fail;
         }
         if (dim != roles[role].dim) {
             status = lf_error_set(err, LF_EUSAGE,
                                   "--units %s=%s: '%s' is a %s unit, not a %s unit (%s)", key,
-                                  val, val, lf_dimension_name(dim),
+                                  ev, ev, lf_dimension_name(dim),
                                   lf_dimension_name(roles[role].dim), known);
             goto fail;
         }

@@ -234,7 +234,12 @@ static lf_paramset *from_json(const lf_registry *reg, json_t *root, const char *
             ju = json_object_get(jp, "unit");
             if (ju && (!json_is_string(ju) || !unit_matches(pi->unit, json_string_value(ju)))) {
                 char unit[96];
-                lf_text_escape(unit, sizeof unit, json_is_string(ju) ? json_string_value(ju) : "?");
+                if (!json_is_string(ju)) {
+                    lf_error_set(err, LF_EDATA, "%s: parameters.%s.unit must be a string (\"%s\")",
+                                 name, pi->name, pi->unit);
+                    goto fail;
+                }
+                lf_text_escape(unit, sizeof unit, json_string_value(ju));
                 lf_error_set(err, LF_EDATA,
                              "%s: parameters.%s has unit \"%s\"; parameter files are SI and %s is in %s",
                              name, pi->name, unit, pi->name, pi->unit);
@@ -361,10 +366,18 @@ lf_paramset *lf_paramset_parse_with(const lf_registry *reg, const char *text, co
     }
     if (!name)
         name = "(string)";
+    if ((unsigned char)text[0] == 0xef && (unsigned char)text[1] == 0xbb &&
+        (unsigned char)text[2] == 0xbf)
+        text += 3; /* a UTF-8 byte-order mark, as some editors write */
     root = json_loads(text, JSON_REJECT_DUPLICATES, &je);
     if (!root) {
+        char why[256];
+        if (strstr(je.text, "JSON_ALLOW_NUL"))
+            snprintf(why, sizeof why, "a string contains \\u0000 (NUL), which is not allowed");
+        else
+            lf_text_escape(why, sizeof why, je.text);
         lf_error_set(err, LF_EDATA, "%s:%d:%d: malformed JSON: %s", name, je.line, je.column,
-                     je.text);
+                     why);
         return NULL;
     }
     ps = from_json(reg, root, name, err);

@@ -63,8 +63,9 @@ void lf_error_prefix(lf_error *err, const char *prefix);
  * or drive the terminal (an escape sequence: colours, a cleared screen, a
  * retitled window).  lf_text_escape copies s with every control character
  * written as an escape: \n \r \t, other C0 controls and DEL as \xNN, C1
- * controls (U+0080..U+009F) as \u0080.., and bytes that are not UTF-8 as
- * \xNN; printable UTF-8 is kept.  buf[size] is always NUL-terminated (size
+ * controls (U+0080..U+009F) and invisible format characters (U+FEFF, zero
+ * widths, bidirectional overrides, U+2028/9) as \uXXXX, and bytes that are
+ * not UTF-8 as \xNN; printable UTF-8 is kept.  buf[size] is always NUL-terminated (size
  * >= 1); what does not fit is cut at a character boundary and ends with
  * "...".  s == NULL is written as "(null)".  Returns buf. */
 char *lf_text_escape(char *buf, size_t size, const char *s);
