@@ -13,6 +13,7 @@ endif()
 option(LUGREFIT_SANITIZE "Build with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
 option(LUGREFIT_WERROR "Treat warnings as errors" OFF)
 option(LUGREFIT_TESTS "Build the test suite" ON)
+option(LUGREFIT_FUZZ "Build the libFuzzer harnesses of tests/fuzz (needs CC=clang)" OFF)
 
 list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
 include(GNUInstallDirs)

@@ -44,3 +44,25 @@ add_test(NAME cli_plugin
                  ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/cli-work/plugin
                  $<TARGET_FILE:lf_plugin_ripple> $<TARGET_FILE:lugrefit>
                  $<TARGET_FILE:lf_plugin_constructor>)
+
+# The fuzz harnesses (tests/fuzz) as regression tests: each runs, without
+# libFuzzer, over the inputs the fuzzers found (tests/fuzz/regress/NAME)
+# and over the malformed-input corpus of its reader.
+foreach(h csv params model replay)
+  add_executable(fuzz_${h}_run ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/fuzz_${h}.c
+                 ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/driver.c)
+  target_compile_definitions(fuzz_${h}_run PRIVATE _POSIX_C_SOURCE=200809L)
+  target_link_libraries(fuzz_${h}_run PRIVATE lugrefit m)
+  set_target_properties(fuzz_${h}_run PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+endforeach()
+set(LF_FUZZ_REGRESS_csv ${CMAKE_CURRENT_SOURCE_DIR}/corpus/csv ${CMAKE_CURRENT_SOURCE_DIR}/corpus/findings)
+set(LF_FUZZ_REGRESS_params ${CMAKE_CURRENT_SOURCE_DIR}/corpus/params ${CMAKE_CURRENT_SOURCE_DIR}/corpus/good)
+set(LF_FUZZ_REGRESS_model ${CMAKE_CURRENT_SOURCE_DIR}/corpus/model ${CMAKE_CURRENT_SOURCE_DIR}/corpus/units)
+set(LF_FUZZ_REGRESS_replay)
+foreach(h csv params model replay)
+  add_test(NAME fuzz_regress_${h}
+           COMMAND fuzz_${h}_run ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/regress/${h} ${LF_FUZZ_REGRESS_${h}})
+endforeach()
+if(LUGREFIT_FUZZ)
+  add_subdirectory(fuzz)
+endif()

@@ -119,28 +119,12 @@ static int role_of(span name)
     return -1;
 }
 
-/* Copies at most ~48 characters of s into buf for a message, replacing
- * control characters by '?' and marking a cut with "...". */
+/* Copies about 48 characters of s into buf for a message, escaped
+ * (lf_text_escape: control characters, bytes that are not UTF-8) and
+ * marked "..." where cut. */
 static const char *snippet(char *buf, size_t size, const char *s, size_t n)
 {
-    size_t i, out = 0, limit = size - 4;
-    if (limit > 48)
-        limit = 48;
-    for (i = 0; i < n && out < limit; i++) {
-        unsigned char c = (unsigned char)s[i];
-        buf[out++] = (c < 0x20 || c == 0x7f) ? '?' : (char)c;
-    }
-    if (i < n) {
-        /* do not cut a UTF-8 sequence in half */
-        while (out > 0 && ((unsigned char)buf[out - 1] & 0xc0) == 0x80)
-            out--;
-        if (out > 0 && ((unsigned char)buf[out - 1] & 0xc0) == 0xc0)
-            out--;
-        memcpy(buf + out, "...", 3);
-        out += 3;
-    }
-    buf[out] = '\0';
-    return buf;
+    return lf_text_escape_n(buf, size < 56 ? size : 56, s, n);
 }
 
 /* 0 if s[0..n) is UTF-8 text without control characters other than tab;

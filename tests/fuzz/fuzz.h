@@ -1,0 +1,37 @@
+/* Shared by the libFuzzer harnesses of tests/fuzz (see README.md). */
+#ifndef LF_FUZZ_H
+#define LF_FUZZ_H
+
+#include <stddef.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "lugrefit/status.h"
+
+int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
+
+/* A broken invariant is a finding: say which, and abort so that libFuzzer
+ * (or the regression driver) records the input. */
+#define FUZZ_ASSERT(cond)                                                              \
+    do {                                                                               \
+        if (!(cond)) {                                                                 \
+            fprintf(stderr, "%s:%d: invariant broken: %s\n", __FILE__, __LINE__, #cond); \
+            abort();                                                                   \
+        }                                                                              \
+    } while (0)
+
+/* A failure is reported as the library promises: a known status and one
+ * line of text without control characters. */
+static inline void fuzz_check_error(const lf_error *err, int status)
+{
+    FUZZ_ASSERT(status == LF_EUSAGE || status == LF_EDATA || status == LF_ENOINPUT ||
+                status == LF_EINTERNAL || status == LF_ECANTCREAT);
+    FUZZ_ASSERT(err->status == status);
+    FUZZ_ASSERT(err->msg[0] != '\0');
+    FUZZ_ASSERT(memchr(err->msg, '\0', sizeof err->msg) != NULL);
+    FUZZ_ASSERT(lf_text_is_clean(err->msg, strlen(err->msg)));
+}
+
+#endif
