@@ -23,14 +23,36 @@ const char *lf_status_string(int status)
     }
 }
 
+/* A message cut to its buffer must not end inside a UTF-8 character: drop
+ * an incomplete last sequence. */
+static void utf8_trim_tail(char *s, size_t len)
+{
+    size_t i = len, back = 0;
+    unsigned char c;
+    size_t need;
+    while (i > 0 && back < 4 && ((unsigned char)s[i - 1] & 0xc0) == 0x80)
+        i--, back++;
+    if (i == 0)
+        return;
+    c = (unsigned char)s[i - 1];
+    if (c < 0x80)
+        return; /* ends with ASCII (continuation bytes before it are not ours) */
+    need = c >= 0xf0 ? 3 : c >= 0xe0 ? 2 : c >= 0xc0 ? 1 : 0;
+    if (back < need)
+        s[i - 1] = '\0';
+}
+
 int lf_error_set(lf_error *err, int status, const char *fmt, ...)
 {
     if (err) {
         va_list ap;
+        int w;
         err->status = status;
         va_start(ap, fmt);
-        vsnprintf(err->msg, sizeof err->msg, fmt, ap);
+        w = vsnprintf(err->msg, sizeof err->msg, fmt, ap);
         va_end(ap);
+        if (w >= (int)sizeof err->msg)
+            utf8_trim_tail(err->msg, sizeof err->msg - 1);
     }
     return status;
 }
@@ -60,5 +82,6 @@ void lf_error_prefix(lf_error *err, const char *prefix)
     tmp[np + 1] = ' ';
     memcpy(tmp + np + 2, err->msg, nm);
     tmp[np + 2 + nm] = '\0';
+    utf8_trim_tail(tmp, np + 2 + nm);
     memcpy(err->msg, tmp, sizeof tmp);
 }

@@ -393,6 +393,16 @@ static void split_header(const char *text, span *name, span *unit)
         }
 }
 
+/* Ends buf with "..." at pos or just before, never inside a UTF-8
+ * character; returns the new length. */
+static size_t cut_with_dots(char *buf, size_t pos)
+{
+    while (pos > 0 && ((unsigned char)buf[pos] & 0xc0) == 0x80)
+        pos--;
+    memcpy(buf + pos, "...", 4);
+    return pos + 3;
+}
+
 static void list_header(const reader *r, char *buf, size_t size)
 {
     size_t k, len = 0;
@@ -403,7 +413,7 @@ static void list_header(const reader *r, char *buf, size_t size)
                          col_name(r, k, one, sizeof one));
         if (w < 0 || (size_t)w >= size - len) {
             if (size > 4)
-                strcpy(buf + size - 4, "...");
+                cut_with_dots(buf, size - 4);
             return;
         }
         len += (size_t)w;
@@ -785,8 +795,7 @@ static void note_add(char *buf, size_t size, size_t *len, const char *fmt, ...)
     if (w < 0)
         return;
     if ((size_t)w >= size - *len) {
-        *len = size - 1;
-        memcpy(buf + size - 4, "...", 4);
+        *len = cut_with_dots(buf, size - 4);
         return;
     }
     *len += (size_t)w;
