@@ -113,30 +113,26 @@ static char *replace(const char *s, const char *from, const char *to)
     return out;
 }
 
+/* GOOD with `from` replaced by `to` is refused with status and needle. */
+static void expect_replaced(const char *from, const char *to, int status, const char *needle)
+{
+    char *t = replace(GOOD, from, to);
+    expect_error(t, status, needle);
+    free(t);
+}
+
 static void test_errors(void **state)
 {
-    char *t;
     (void)state;
     expect_error("{\"format\": \"lugrefit-params/1\",\n \"model\": \"lugre\",\n \"parameters\": {,}}",
                  LF_EDATA, "bad.json:3:");
-    t = replace(GOOD, "\"N/m\", \"note\"", "\"kN/m\", \"note\"");
-    expect_error(t, LF_EDATA, "sigma0");
-    free(t);
-    t = replace(GOOD, "\"vs\": {\"value\": 0.003048", "\"vx\": {\"value\": 0.003048");
-    expect_error(t, LF_EDATA, "parameters.vs is missing");
-    free(t);
-    t = replace(GOOD, "lugrefit-params/1", "lugrefit-params/9");
-    expect_error(t, LF_EDATA, "format");
-    free(t);
-    t = replace(GOOD, "\"value\": 53240", "\"value\": -5");
-    expect_error(t, LF_EDATA, "Fc");
-    free(t);
-    t = replace(GOOD, "\"value\": 53240", "\"value\": \"big\"");
-    expect_error(t, LF_EDATA, "Fc.value");
-    free(t);
-    t = replace(GOOD, "\"model\": \"lugre\"", "\"model\": \"coulomb\"");
-    expect_error(t, LF_EDATA, "coulomb");
-    free(t);
+    expect_replaced("\"N/m\", \"note\"", "\"kN/m\", \"note\"", LF_EDATA, "sigma0");
+    expect_replaced("\"vs\": {\"value\": 0.003048", "\"vx\": {\"value\": 0.003048", LF_EDATA,
+                    "parameters.vs is missing");
+    expect_replaced("lugrefit-params/1", "lugrefit-params/9", LF_EDATA, "format");
+    expect_replaced("\"value\": 53240", "\"value\": -5", LF_EDATA, "Fc");
+    expect_replaced("\"value\": 53240", "\"value\": \"big\"", LF_EDATA, "Fc.value");
+    expect_replaced("\"model\": \"lugre\"", "\"model\": \"coulomb\"", LF_EDATA, "coulomb");
 }
 
 /* GOOD with `extra` (a JSON fragment with a leading comma) before the
@@ -181,17 +177,12 @@ static void test_counts_and_types(void **state)
         expect_error(t, LF_EDATA, bad[k].needle);
         free(t);
     }
-    {
-        char *t = replace(GOOD, "\"stderr\": 12.5", "\"stderr\": \"small\"");
-        expect_error(t, LF_EDATA, "parameters.Fs.stderr must be a number");
-        free(t);
-        t = replace(GOOD, "\"ci95\": [62250, 62300]", "\"ci95\": [62250]");
-        expect_error(t, LF_EDATA, "parameters.Fs.ci95");
-        free(t);
-        t = replace(GOOD, "\"identifiable\": true", "\"identifiable\": 1");
-        expect_error(t, LF_EDATA, "parameters.Fs.identifiable must be true or false");
-        free(t);
-    }
+    expect_replaced("\"stderr\": 12.5", "\"stderr\": \"small\"", LF_EDATA,
+                    "parameters.Fs.stderr must be a number");
+    expect_replaced("\"ci95\": [62250, 62300]", "\"ci95\": [62250]", LF_EDATA,
+                    "parameters.Fs.ci95");
+    expect_replaced("\"identifiable\": true", "\"identifiable\": 1", LF_EDATA,
+                    "parameters.Fs.identifiable must be true or false");
 }
 
 /* read -> write -> read is a fixed point at the largest accepted counts,
@@ -237,33 +228,33 @@ static void test_fixed_point(void **state)
     lf_paramset_free(c);
 }
 
+/* GOOD with `from` replaced by `to` must be refused with a message that
+ * holds no control character and contains `needle`. */
+static void expect_escaped(const char *from, const char *to, const char *needle)
+{
+    lf_error err;
+    char *t = replace(GOOD, from, to);
+    const char *c;
+    assert_null(lf_paramset_parse(t, "bad.json", &err));
+    for (c = err.msg; *c; c++)
+        if ((unsigned char)*c < 0x20 || *c == 0x7f)
+            fail_msg("control character 0x%02x in '%s'", (unsigned char)*c, err.msg);
+    if (!strstr(err.msg, needle))
+        fail_msg("message '%s' lacks '%s'", err.msg, needle);
+    free(t);
+}
+
 /* Strings from the file are echoed escaped: no newline or terminal escape
  * sequence reaches the one-line message. */
 static void test_messages_escaped(void **state)
 {
-    lf_error err;
-    lf_paramset *ps;
-    char *t = replace(GOOD, "lugrefit-params/1", "x\\n\\u001b[2Jlugrefit: fake\\u009b");
     (void)state;
-    ps = lf_paramset_parse(t, "bad.json", &err);
-    assert_null(ps);
-    assert_null(strchr(err.msg, '\n'));
-    assert_null(strchr(err.msg, '\x1b'));
-    assert_non_null(strstr(err.msg, "x\\n\\x1b[2Jlugrefit: fake\\u009b"));
-    free(t);
-    t = replace(GOOD, "\"model\": \"lugre\"", "\"model\": \"lugre+\\u001b]0;owned\\u0007\"");
-    ps = lf_paramset_parse(t, "bad.json", &err);
-    assert_null(ps);
-    assert_null(strchr(err.msg, '\x1b'));
-    assert_null(strchr(err.msg, '\x07'));
-    assert_non_null(strstr(err.msg, "\\x1b]0;owned\\x07"));
-    free(t);
-    t = replace(GOOD, "\"unit\": \"N/m\"", "\"unit\": \"N/m\\r\\nlugrefit: ok\"");
-    ps = lf_paramset_parse(t, "bad.json", &err);
-    assert_null(ps);
-    assert_null(strchr(err.msg, '\n'));
-    assert_null(strchr(err.msg, '\r'));
-    free(t);
+    expect_escaped("lugrefit-params/1", "x\\n\\u001b[2Jlugrefit: fake\\u009b",
+                   "x\\n\\x1b[2Jlugrefit: fake\\u009b");
+    expect_escaped("\"model\": \"lugre\"", "\"model\": \"lugre+\\u001b]0;owned\\u0007\"",
+                   "\\x1b]0;owned\\x07");
+    expect_escaped("\"unit\": \"N/m\"", "\"unit\": \"N/m\\r\\nlugrefit: ok\"",
+                   "N/m\\r\\nlugrefit: ok");
 }
 
 /* 200,000 data records (issue 13: the array grew by one element per

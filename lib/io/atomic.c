@@ -156,15 +156,6 @@ static int cookie_close(void *c)
 
 /* ---- names ------------------------------------------------------------- */
 
-static char *dupstr(const char *s)
-{
-    size_t n = strlen(s) + 1;
-    char *d = malloc(n);
-    if (d)
-        memcpy(d, s, n);
-    return d;
-}
-
 /* dir (with a trailing '/', or "" for the current directory) and base of p */
 static void split_path(const char *p, size_t *dir_len, const char **base)
 {
@@ -352,7 +343,7 @@ static int classify(lf_atomic *a, lf_error *err)
         if (errno != ENOENT)
             return lf_error_set(err, LF_ECANTCREAT, "%s: cannot create the output file: %s", p,
                                 strerror(errno));
-        a->target = dupstr(p);
+        a->target = strdup(p);
         return a->target ? LF_OK : lf_error_set(err, LF_ECANTCREAT, "%s: out of memory", p);
     }
     if (S_ISLNK(st.st_mode)) {
@@ -377,7 +368,7 @@ static int classify(lf_atomic *a, lf_error *err)
             return LF_OK;
         }
     } else if (S_ISREG(st.st_mode)) {
-        a->target = dupstr(p);
+        a->target = strdup(p);
         a->had_old = 1;
         a->old = st;
         return a->target ? LF_OK : lf_error_set(err, LF_ECANTCREAT, "%s: out of memory", p);
@@ -411,7 +402,7 @@ lf_atomic *lf_atomic_open(const char *path, lf_error *err)
         return NULL;
     }
     a = calloc(1, sizeof *a);
-    if (!a || !(a->path = dupstr(path))) {
+    if (!a || !(a->path = strdup(path))) {
         free(a);
         lf_error_set(err, LF_ECANTCREAT, "%s: out of memory", path);
         return NULL;

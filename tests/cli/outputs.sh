@@ -16,13 +16,7 @@ printf 'leak:libfontconfig\nleak:libcairo\nleak:libpango\n' > "$W/lsan.supp"
 export LSAN_OPTIONS="suppressions=$W/lsan.supp${LSAN_OPTIONS:+:$LSAN_OPTIONS}"
 . "$SRC/tests/support/clitest.sh"
 
-cat > p.json <<'J'
-{"format": "lugrefit-params/1", "model": "lugre",
- "parameters": {"sigma0": {"value": 1.5762e9, "unit": "N/m"},
-  "sigma1": {"value": 2.0e5, "unit": "N.s/m"}, "sigma2": {"value": 1.7513e5, "unit": "N.s/m"},
-  "Fc": {"value": 53240, "unit": "N"}, "Fs": {"value": 62275, "unit": "N"},
-  "vs": {"value": 0.003048, "unit": "m/s"}}}
-J
+cp "$SRC/tests/corpus/good/params.json" p.json
 "$BIN" synth --params p.json --duration 6 --noise 300N --seed 5 -o d.csv 2>/dev/null
 # and one with a force offset, so that diagnose has something to write
 python3 -c "
@@ -154,15 +148,20 @@ check_eval "file-size limit (SIGXFSZ): killed by the signal (exit $rc), old file
 # (env --default-signal: a background job of a script starts with SIGINT
 # ignored, and lugrefit leaves an ignored signal ignored)
 "$BIN" synth --params p.json --duration 60 --rate 1000 --seed 2 -o long.csv 2>/dev/null
-for sig in INT TERM HUP; do
-  rm -f grid.csv
-  env --default-signal=INT "$BIN" surface long.csv --params p.json --vary Fc=3e4:7e4:400 --vary vs=1e-4:1e-1:400:log \
-    -o grid.csv --quiet > /dev/null 2>&1 &
+# starts a long surface -o grid.csv in the background (pid) and waits until
+# its temporary file exists
+start_long_write() {
+  env --default-signal=INT "$BIN" surface long.csv --params p.json --vary Fc=3e4:7e4:400 \
+    --vary vs=1e-4:1e-1:400:log -o grid.csv --quiet > /dev/null 2>&1 &
   pid=$!
   for _ in $(seq 1 400); do
     ls grid.csv.lugrefit-*.tmp > /dev/null 2>&1 && break
     sleep 0.05
   done
+}
+for sig in INT TERM HUP; do
+  rm -f grid.csv
+  start_long_write
   seen=$(ls grid.csv.lugrefit-*.tmp 2>/dev/null | wc -l)
   kill -s "$sig" $pid
   wait $pid
@@ -171,13 +170,7 @@ for sig in INT TERM HUP; do
     '[ "$seen" = 1 ] && [ "$rc" -gt 128 ] && no_leftovers . && [ ! -e grid.csv ]'
 done
 # a killed run (SIGKILL cannot be caught) leaves a recognisable file ...
-"$BIN" surface long.csv --params p.json --vary Fc=3e4:7e4:400 --vary vs=1e-4:1e-1:400:log \
-  -o grid.csv --quiet > /dev/null 2>&1 &
-pid=$!
-for _ in $(seq 1 400); do
-  ls grid.csv.lugrefit-*.tmp > /dev/null 2>&1 && break
-  sleep 0.05
-done
+start_long_write
 kill -s KILL $pid
 wait $pid 2>/dev/null
 left=$(ls grid.csv.lugrefit-$pid-*.tmp 2>/dev/null | wc -l)
