@@ -139,6 +139,10 @@ static void test_quantity_parse(void **state)
     assert_true(tu_close_rel(si, 0.3 * 9.80665, 1e-15));
     assert_int_equal(lf_quantity_parse("2 in/s", LF_DIM_VELOCITY, &si, NULL), 0);
     assert_true(tu_close_rel(si, 0.0508, 1e-15));
+    /* finite as written, infinite in SI (fuzz_model, issue 13): refused */
+    assert_int_equal(lf_quantity_parse("1e308kip", LF_DIM_FORCE, &si, NULL), -1);
+    assert_int_equal(lf_quantity_parse("1.7e308 lbf", LF_DIM_NONE, &si, NULL), -1);
+    assert_int_equal(lf_quantity_parse("1e308 in", LF_DIM_LENGTH, &si, NULL), 0);
     /* any dimension when LF_DIM_NONE */
     assert_int_equal(lf_quantity_parse("3 mm", LF_DIM_NONE, &si, &has), 0);
     assert_true(tu_close_rel(si, 3e-3, 1e-15));

@@ -137,6 +137,8 @@ int lf_quantity_parse(const char *text, lf_dimension dim, double *si,
         if (has_unit)
             *has_unit = 1;
     }
+    if (!isfinite(factor * value))
+        return -1; /* finite as written, not in SI (1e308 kip) */
     if (si)
         *si = factor * value;
     return 0;

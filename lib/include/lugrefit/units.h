@@ -41,8 +41,9 @@ int lf_unit_lookup(const char *name, lf_dimension *dim, double *factor);
 /* Parses "0.2in", "5 mm", "0.01" (no unit: returns *has_unit = 0) into an SI
  * value of the given dimension (a number without a unit is taken as SI).
  * dim = LF_DIM_NONE accepts a unit of any dimension.  Returns 0 on success,
- * -1 on a malformed or non-finite number, an unknown unit or a unit of
- * another dimension.  si and has_unit may be NULL. */
+ * -1 on a malformed or non-finite number (in SI too: "1e308kip"), an
+ * unknown unit or a unit of another dimension.  si and has_unit may be
+ * NULL. */
 int lf_quantity_parse(const char *text, lf_dimension dim, double *si,
                       int *has_unit);
 
