@@ -160,9 +160,10 @@ static void test_markdown_report(void **state)
     if (rc != LF_OK)
         fail_msg("report failed: %s", err.msg);
     assert_int_equal(lf_atomic_commit(a, &err), LF_OK);
+    /* the time is printed, not asserted: speed is measured by lugrefit bench
+     * (a wall-clock limit fails on a loaded machine and under the sanitizers) */
     print_message("  report with four surfaces: %.3f s (fit %.3f s, rms %.4g N)\n", secs,
                   fx->fit->seconds, fx->fit->rms);
-    assert_true(secs < 2.0); /* well under a second on the target machines */
 
     text = slurp(path);
     assert_non_null(strstr(text, "# Fit report: lugre"));
