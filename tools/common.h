@@ -23,6 +23,12 @@ int cmd_fit(int argc, char **argv);
 int cmd_compare(int argc, char **argv);
 int cmd_diagnose(int argc, char **argv);
 int cmd_effects(int argc, char **argv);
+/* issue 10: the device commands */
+int cmd_scale(int argc, char **argv);
+int cmd_loops(int argc, char **argv);
+int cmd_export(int argc, char **argv);
+/* issue 11: the building simulation */
+int cmd_building(int argc, char **argv);
 
 /* Prints "lugrefit: MESSAGE" to stderr (control characters escaped) and
  * returns the status (exit code). */
@@ -107,7 +113,22 @@ lf_paramset *tool_params_read(const char *path, lf_error *err);
 lf_paramset *tool_params_for_model(const char *path, const char *model, int quiet,
                                    lf_error *err);
 
+/* 1 when out names the same existing file as in (an output must never
+ * replace one of its command's inputs, SPEC 1); 0 otherwise or if either is
+ * NULL. */
+int tool_same_file(const char *in, const char *out);
+
 /* Monotonic clock [s]. */
 double tool_now(void);
+
+/* The path of a shipped file of fits/ (e.g. "thesis-table2-mfd200.json"):
+ * ./fits, then the source tree's, then the installed copy; the first that
+ * is readable, else "fits/FILE" (whose reading then reports it missing).
+ * Written into buf (cap bytes); returns buf. */
+const char *tool_shipped_fit(const char *file, char *buf, size_t cap);
+
+/* mkdir -p: creates path and its missing parents (0777 & umask).  0 on
+ * success, -1 with errno set. */
+int tool_mkdir_p(const char *path);
 
 #endif

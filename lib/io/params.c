@@ -9,6 +9,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "io/numfmt.h"
 #include "lugrefit/atomic.h"
 #include "lugrefit/effect.h"
 #include "io/input.h"
@@ -376,6 +377,8 @@ lf_paramset *lf_paramset_parse_with(const lf_registry *reg, const char *text, co
             snprintf(why, sizeof why, "a string contains \\u0000 (NUL), which is not allowed");
         else
             lf_text_escape(why, sizeof why, je.text);
+        if (je.column < 1) /* jansson: 0 at the end of the text; columns are 1-based */
+            je.column = 1;
         lf_error_set(err, LF_EDATA, "%s:%d:%d: malformed JSON: %s", name, je.line, je.column,
                      why);
         return NULL;
@@ -542,6 +545,7 @@ char *lf_paramset_dump(const lf_paramset *ps, lf_error *err)
     if (!tool || json_object_set_new(root, "tool", tool))
         goto oom;
     out = json_dumps(root, JSON_INDENT(2) | JSON_REAL_PRECISION(17));
+    lf_json_shorten_reals(out); /* shortest decimals that read back bit for bit */
     json_decref(root);
     if (!out)
         lf_error_set(err, LF_EINTERNAL, "cannot serialise the parameter set (non-finite value?)");
@@ -557,22 +561,10 @@ oom:
 int lf_paramset_write(const lf_paramset *ps, const char *path, lf_error *err)
 {
     char *text = lf_paramset_dump(ps, err);
-    size_t n;
     int rc;
     if (!text)
         return err ? err->status : LF_EINTERNAL;
-    n = strlen(text);
-    text[n] = '\0';
-    {
-        lf_atomic *a = lf_atomic_open(path, err);
-        if (!a) {
-            free(text);
-            return LF_ECANTCREAT;
-        }
-        fputs(text, lf_atomic_stream(a));
-        fputc('\n', lf_atomic_stream(a));
-        rc = lf_atomic_commit(a, err);
-    }
+    rc = lf_atomic_write_line(path, text, err);
     free(text);
     return rc;
 }

@@ -83,6 +83,9 @@ void lf_atomic_abort(lf_atomic *a);
 /* Convenience: writes a whole NUL-terminated string atomically. */
 int lf_atomic_write_string(const char *path, const char *text, lf_error *err);
 
+/* The same, followed by a newline (JSON documents end with one). */
+int lf_atomic_write_line(const char *path, const char *text, lf_error *err);
+
 /* Adds the file at path (its device and inode; symbolic links followed)
  * to the process's list of inputs that no output may replace or write
  * into (at most 256).  A path that does not exist is ignored.  LF_OK, or
