@@ -1,7 +1,6 @@
 /* lugrefit — "lugrefit-params/1" parameter files (jansson). */
 #include "lugrefit/params.h"
 
-#include <errno.h>
 #include <jansson.h>
 #include <math.h>
 #include <stdint.h>
@@ -358,7 +357,6 @@ lf_paramset *lf_paramset_parse(const char *text, const char *name, lf_error *err
 lf_paramset *lf_paramset_parse_with(const lf_registry *reg, const char *text, const char *name,
                                     lf_error *err)
 {
-    json_error_t je;
     json_t *root;
     lf_paramset *ps;
     if (!text) {
@@ -367,22 +365,8 @@ lf_paramset *lf_paramset_parse_with(const lf_registry *reg, const char *text, co
     }
     if (!name)
         name = "(string)";
-    if ((unsigned char)text[0] == 0xef && (unsigned char)text[1] == 0xbb &&
-        (unsigned char)text[2] == 0xbf)
-        text += 3; /* a UTF-8 byte-order mark, as some editors write */
-    root = json_loads(text, JSON_REJECT_DUPLICATES, &je);
-    if (!root) {
-        char why[256];
-        if (strstr(je.text, "JSON_ALLOW_NUL"))
-            snprintf(why, sizeof why, "a string contains \\u0000 (NUL), which is not allowed");
-        else
-            lf_text_escape(why, sizeof why, je.text);
-        if (je.column < 1) /* jansson: 0 at the end of the text; columns are 1-based */
-            je.column = 1;
-        lf_error_set(err, LF_EDATA, "%s:%d:%d: malformed JSON: %s", name, je.line, je.column,
-                     why);
+    if (!(root = lf_io_json_parse(text, name, err)))
         return NULL;
-    }
     ps = from_json(reg, root, name, err);
     json_decref(root);
     return ps;
@@ -395,54 +379,15 @@ lf_paramset *lf_paramset_read(const char *path, lf_error *err)
 
 lf_paramset *lf_paramset_read_with(const lf_registry *reg, const char *path, lf_error *err)
 {
-    FILE *fp;
-    char *buf = NULL;
-    size_t cap = 0, len = 0;
-    lf_paramset *ps = NULL;
-    const char *why;
+    char *buf;
+    lf_paramset *ps;
     if (!path) {
         lf_error_set(err, LF_EINTERNAL, "lf_paramset_read: NULL path");
         return NULL;
     }
-    fp = lf_io_open_input(path, &why);
-    if (!fp) {
-        lf_error_set(err, LF_ENOINPUT, "%s: cannot open the parameter file: %s", path, why);
+    if (!(buf = lf_io_read_text(path, (size_t)64 << 20, "parameter file", NULL, err)))
         return NULL;
-    }
-    for (;;) {
-        size_t got;
-        if (len + 4096 + 1 > cap) {
-            size_t ncap = cap ? 2 * cap : 65536;
-            char *nb;
-            if (ncap > ((size_t)64 << 20)) {
-                lf_error_set(err, LF_EDATA, "%s: a parameter file over 64 MiB is not a parameter file", path);
-                goto done;
-            }
-            nb = realloc(buf, ncap);
-            if (!nb) {
-                lf_error_set(err, LF_EINTERNAL, "out of memory");
-                goto done;
-            }
-            buf = nb;
-            cap = ncap;
-        }
-        got = fread(buf + len, 1, cap - len - 1, fp);
-        len += got;
-        if (got == 0)
-            break;
-    }
-    if (ferror(fp)) {
-        lf_error_set(err, LF_ENOINPUT, "%s: cannot read the parameter file", path);
-        goto done;
-    }
-    buf[len] = '\0';
-    if (memchr(buf, '\0', len)) {
-        lf_error_set(err, LF_EDATA, "%s: looks like a binary file, not a JSON parameter file", path);
-        goto done;
-    }
     ps = lf_paramset_parse_with(reg, buf, path, err);
-done:
-    fclose(fp);
     free(buf);
     return ps;
 }
