@@ -1,13 +1,12 @@
 /* lugrefit — device descriptions: reading and writing device files
  * (SPEC §3: "mfd", "mr-bouc-wen", or any fitted set as a passive device). */
-#include <errno.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <sys/stat.h>
 
 #include "device/priv.h"
+#include "io/input.h"
 #include "io/numfmt.h"
 #include "lugrefit/atomic.h"
 
@@ -111,22 +110,28 @@ static int read_value(json_t *params, const char *name, const char *unit, const 
     } else if (json_is_object(jp)) {
         jv = json_object_get(jp, "value");
         if (!json_is_number(jv))
-            return -lf_error_set(err, LF_EDATA, "%s: parameter '%s' has no numeric \"value\"",
+            return -lf_error_set(err, LF_EDATA, "%s: parameters.%s.value must be a number",
                                  file, name);
         *out = json_number_value(jv);
         ju = json_object_get(jp, "unit");
-        if (ju && unit && (!json_is_string(ju) || !unit_ok(unit, json_string_value(ju))))
+        if (ju && unit && (!json_is_string(ju) || !unit_ok(unit, json_string_value(ju)))) {
+            char shown[96];
+            if (json_is_string(ju))
+                lf_text_escape(shown, sizeof shown, json_string_value(ju));
             return -lf_error_set(err, LF_EDATA,
-                                 "%s: parameter '%s' is in \"%s\"; device files are SI: "
+                                 "%s: parameters.%s: the unit is %s%s%s; device files are SI: "
                                  "give it in %s",
-                                 file, name, json_is_string(ju) ? json_string_value(ju) : "?",
+                                 file, name, json_is_string(ju) ? "\"" : "not a string",
+                                 json_is_string(ju) ? shown : "", json_is_string(ju) ? "\"" : "",
                                  unit);
+        }
     } else {
-        return -lf_error_set(err, LF_EDATA, "%s: parameter '%s' must be an object with a value",
+        return -lf_error_set(err, LF_EDATA,
+                             "%s: parameters.%s must be an object {\"value\": ..., \"unit\": ...}",
                              file, name);
     }
     if (!isfinite(*out))
-        return -lf_error_set(err, LF_EDATA, "%s: parameter '%s' is not finite", file, name);
+        return -lf_error_set(err, LF_EDATA, "%s: parameters.%s is not finite", file, name);
     return 1;
 }
 
@@ -307,6 +312,8 @@ static lf_device *parse_mr(json_t *root, const char *name, lf_error *err)
     memset(&mr, 0, sizeof mr);
     if (read_value(params, "n", "1", name, &n, err) < 0)
         return NULL;
+    if (!(n >= 1.0)) /* before the units of gamma and beta (1/m^n) are read */
+        return lf_error_set(err, LF_EDATA, "%s: parameters.n = %g must be >= 1", name, n), NULL;
     for (i = 0; i < LF_MR_NPARAMS; i++) {
         int r = read_value(params, lf_mr_param_names[i], lf_mr_unit(i, n, ubuf, sizeof ubuf),
                            name, lf_mr_slot(&mr, i), err);
@@ -415,7 +422,6 @@ done:
 lf_device *lf_device_parse(const char *text, const char *name, const lf_registry *reg,
                            lf_error *err)
 {
-    json_error_t je;
     json_t *root, *jm;
     lf_device *d = NULL;
     const char *m;
@@ -425,18 +431,22 @@ lf_device *lf_device_parse(const char *text, const char *name, const lf_registry
     }
     if (!name)
         name = "(string)";
-    root = json_loads(text, JSON_REJECT_DUPLICATES, &je);
-    if (!root) {
-        if (je.column < 1) /* jansson: 0 at the end of the text; columns are 1-based */
-            je.column = 1;
-        lf_error_set(err, LF_EDATA, "%s:%d:%d: malformed JSON: %s", name, je.line, je.column,
-                     je.text);
+    if (!(root = lf_io_json_parse(text, name, err)))
         return NULL;
+    if (!json_is_object(root)) {
+        lf_error_set(err, LF_EDATA, "%s: a device file is a JSON object", name);
+        goto done;
     }
     jm = json_object_get(root, "model");
     if (!json_is_string(json_object_get(root, "format")) ||
         strcmp(json_string_value(json_object_get(root, "format")), LF_PARAMS_FORMAT) != 0) {
-        lf_error_set(err, LF_EDATA, "%s: \"format\" must be \"%s\"", name, LF_PARAMS_FORMAT);
+        json_t *jf = json_object_get(root, "format");
+        char found[96] = "";
+        if (json_is_string(jf))
+            lf_text_escape(found, sizeof found, json_string_value(jf));
+        lf_error_set(err, LF_EDATA, "%s: \"format\" must be \"%s\" (%s%s%s)", name,
+                     LF_PARAMS_FORMAT, !jf ? "missing" : json_is_string(jf) ? "found \"" : "found a JSON value that is not a string",
+                     found, json_is_string(jf) ? "\"" : "");
         goto done;
     }
     if (!json_is_string(jm)) {
@@ -448,7 +458,8 @@ lf_device *lf_device_parse(const char *text, const char *name, const lf_registry
         d = parse_mr(root, name, err);
     } else if (strcmp(m, "mfd") == 0 || strncmp(m, "mfd+", 4) == 0) {
         d = parse_mfd(reg, root, name, 0, err);
-    } else if (json_is_object(json_object_get(root, "device"))) {
+    } else if (json_is_object(json_object_get(root, "device")) &&
+               (strcmp(m, "lugre") == 0 || strncmp(m, "lugre+", 6) == 0)) {
         d = parse_mfd(reg, root, name, 1, err);
     } else {
         lf_paramset *ps = lf_paramset_parse_with(reg, text, name, err);
@@ -466,62 +477,17 @@ done:
     return d;
 }
 
-/* the whole of an open file, NUL-terminated (at most 64 MiB: a device file
- * is a few kB); NULL with *why set */
-static char *slurp(FILE *fp, const char **why)
-{
-    char *buf = NULL, *grown;
-    size_t cap = 16384, len = 0, got;
-    struct stat st;
-    if (fstat(fileno(fp), &st) == 0 && S_ISDIR(st.st_mode)) {
-        *why = "it is a folder";
-        return NULL;
-    }
-    for (buf = malloc(cap); buf; buf = grown, cap *= 2) {
-        while (len + 1 < cap && (got = fread(buf + len, 1, cap - len - 1, fp)) > 0)
-            len += got;
-        if (len + 1 < cap)
-            break; /* end of file, or an error */
-        grown = cap < ((size_t)64 << 20) ? realloc(buf, 2 * cap) : NULL;
-        if (!grown) {
-            free(buf);
-            *why = cap < ((size_t)64 << 20) ? "out of memory" : "over 64 MiB: not a device file";
-            return NULL;
-        }
-    }
-    if (!buf) {
-        *why = "out of memory";
-        return NULL;
-    }
-    if (ferror(fp)) {
-        *why = strerror(errno);
-        free(buf);
-        return NULL;
-    }
-    buf[len] = '\0';
-    return buf;
-}
-
 lf_device *lf_device_read(const char *path, const lf_registry *reg, lf_error *err)
 {
-    FILE *fp;
     char *buf;
-    const char *why = "";
     lf_device *d;
     if (!path) {
         lf_error_set(err, LF_EINTERNAL, "lf_device_read: NULL path");
         return NULL;
     }
-    if (!(fp = fopen(path, "rb"))) {
-        lf_error_set(err, LF_ENOINPUT, "%s: cannot open the file: %s", path, strerror(errno));
+    /* a device file is a few kB: 64 MiB is not one */
+    if (!(buf = lf_io_read_text(path, (size_t)64 << 20, "device file", NULL, err)))
         return NULL;
-    }
-    buf = slurp(fp, &why);
-    fclose(fp);
-    if (!buf) {
-        lf_error_set(err, LF_ENOINPUT, "%s: cannot read the file: %s", path, why);
-        return NULL;
-    }
     d = lf_device_parse(buf, path, reg, err);
     free(buf);
     return d;
@@ -580,8 +546,11 @@ int lf_device_set_block(lf_device *d, const char *key, const char *json_text, lf
     json_t *b;
     if (!d || !key || !json_text)
         return lf_error_set(err, LF_EINTERNAL, "lf_device_set_block: NULL argument");
-    if (!(b = json_loads(json_text, 0, &je)))
-        return lf_error_set(err, LF_EUSAGE, "block '%s': malformed JSON: %s", key, je.text);
+    if (!(b = json_loads(json_text, 0, &je))) {
+        char why[256];
+        lf_text_escape(why, sizeof why, je.text);
+        return lf_error_set(err, LF_EUSAGE, "block '%s': malformed JSON: %s", key, why);
+    }
     if (json_object_set_new(d->blocks, key, b))
         return lf_error_set(err, LF_EINTERNAL, "out of memory");
     return LF_OK;
