@@ -8,6 +8,7 @@
 #include <string.h>
 
 #include "building/priv.h"
+#include "io/input.h"
 #include "lugrefit/building.h"
 
 lf_structure *lf_structure_alloc(size_t n, lf_error *err)
@@ -247,11 +248,14 @@ static int json_si(json_t *j, const char *unit, double *v, const char *path, con
 {
     if (json_is_object(j)) {
         json_t *u = json_object_get(j, "unit");
-        if (u && (!json_is_string(u) || strcmp(json_string_value(u), unit) != 0))
+        if (u && (!json_is_string(u) || strcmp(json_string_value(u), unit) != 0)) {
+            char shown[96] = "";
+            if (json_is_string(u))
+                lf_text_escape(shown, sizeof shown, json_string_value(u));
             return lf_error_set(err, LF_EDATA, "%s: %s: the unit must be \"%s\" (SI; got %s%s%s)",
                                 path, where, unit, json_is_string(u) ? "\"" : "a non-string",
-                                json_is_string(u) ? json_string_value(u) : "",
-                                json_is_string(u) ? "\"" : "");
+                                shown, json_is_string(u) ? "\"" : "");
+        }
         j = json_object_get(j, "value");
     }
     if (!json_is_number(j))
@@ -270,7 +274,7 @@ static int json_matrix(json_t *j, size_t n, int diag_ok, const char *unit, doubl
     char where[96];
     if (!json_is_array(j) || json_array_size(j) != n)
         return lf_error_set(err, LF_EDATA, "%s: \"%s\" must be a list of %zu rows%s", path, key, n,
-                            diag_ok ? " (or of the 3 diagonal values)" : "");
+                            diag_ok ? " (or of the diagonal values)" : "");
     for (i = 0; i < n; i++) {
         json_t *row = json_array_get(j, i);
         if (diag_ok && !json_is_array(row)) {
@@ -328,7 +332,6 @@ static int rayleigh(lf_structure *s, double zeta, size_t mi, size_t mj, const ch
 lf_structure *lf_structure_read(const char *path, lf_error *err)
 {
     json_t *root = NULL, *j;
-    json_error_t je;
     lf_structure *s = NULL;
     double *m = NULL, *k = NULL, *c = NULL;
     int have_c = 0;
@@ -337,18 +340,14 @@ lf_structure *lf_structure_read(const char *path, lf_error *err)
         return NULL;
     }
     {
-        FILE *fp = fopen(path, "rb");
-        if (!fp) {
-            lf_error_set(err, LF_ENOINPUT, "%s: cannot open the structure file", path);
+        /* a structure file is a few kB (LF_STRUCTURE_FILE_MAX_FLOORS floors) */
+        char *text = lf_io_read_text(path, (size_t)16 << 20, "structure file", NULL, err);
+        if (!text)
             return NULL;
-        }
-        root = json_loadf(fp, JSON_REJECT_DUPLICATES, &je);
-        fclose(fp);
-    }
-    if (!root) {
-        lf_error_set(err, LF_EDATA, "%s:%d:%d: malformed JSON: %s", path, je.line, je.column,
-                     je.text);
-        return NULL;
+        root = lf_io_json_parse(text, path, err);
+        free(text);
+        if (!root)
+            return NULL;
     }
     if (!json_is_object(root)) {
         lf_error_set(err, LF_EDATA, "%s: a structure file is a JSON object", path);
@@ -364,6 +363,12 @@ lf_structure *lf_structure_read(const char *path, lf_error *err)
         if (!json_is_array(j) || (n = json_array_size(j)) == 0) {
             lf_error_set(err, LF_EDATA, "%s: \"storeys\" must be a non-empty list, bottom first",
                          path);
+            goto fail;
+        }
+        if (n > LF_STRUCTURE_FILE_MAX_FLOORS) {
+            lf_error_set(err, LF_EDATA,
+                         "%s: \"storeys\" lists %zu storeys; a structure file has at most %d",
+                         path, n, LF_STRUCTURE_FILE_MAX_FLOORS);
             goto fail;
         }
         m = calloc(n, sizeof *m), k = calloc(n, sizeof *k), c = calloc(n, sizeof *c);
@@ -408,6 +413,11 @@ lf_structure *lf_structure_read(const char *path, lf_error *err)
         json_t *jm = json_object_get(root, "M"), *jc = json_object_get(root, "C");
         if (n == 0) {
             lf_error_set(err, LF_EDATA, "%s: \"K\" must be a list of rows", path);
+            goto fail;
+        }
+        if (n > LF_STRUCTURE_FILE_MAX_FLOORS) {
+            lf_error_set(err, LF_EDATA, "%s: \"K\" has %zu rows; a structure file has at most %d "
+                         "floors", path, n, LF_STRUCTURE_FILE_MAX_FLOORS);
             goto fail;
         }
         if (!jm) {
@@ -490,7 +500,7 @@ lf_structure *lf_structure_read(const char *path, lf_error *err)
         goto fail;
     }
     if ((j = json_object_get(root, "name")) != NULL && json_is_string(j))
-        snprintf(s->name, sizeof s->name, "%s", json_string_value(j));
+        lf_text_escape(s->name, sizeof s->name, json_string_value(j)); /* it is printed */
     free(m);
     free(k);
     free(c);

@@ -85,9 +85,15 @@ lf_structure *lf_structure_shear(size_t n, const double *m, const double *k, con
  * {"stiffness_proportional": β} (C = β K).  A number may also be written
  * {"value": v, "unit": "kg"} with its SI unit (any other unit is refused).
  * Optional "name".  Checks: M symmetric positive definite, K symmetric
- * positive definite, C symmetric positive semi-definite.  LF_ENOINPUT when
- * unreadable, LF_EDATA with "PATH:LINE:COL:" for malformed JSON and
- * "PATH: storeys[2].mass: …" for bad content. */
+ * positive definite, C symmetric positive semi-definite.  At most
+ * LF_STRUCTURE_FILE_MAX_FLOORS floors (the simulation costs n² per step
+ * and the control design n³; a hostile file of 10,000 storeys would run
+ * for hours) and 16 MiB.  The file is opened as every lugrefit input
+ * (a pipe works, a FIFO without a writer reads as empty, devices and
+ * directories are refused); the "name" is kept escaped (it is printed).
+ * LF_ENOINPUT when unreadable, LF_EDATA with "PATH:LINE:COL:" for
+ * malformed JSON and "PATH: storeys[2].mass: …" for bad content. */
+#define LF_STRUCTURE_FILE_MAX_FLOORS 200
 lf_structure *lf_structure_read(const char *path, lf_error *err);
 
 /* Checks the matrices as lf_structure_read does. */
