@@ -3,15 +3,16 @@
 #include "lugrefit/ground.h"
 
 #include <ctype.h>
-#include <errno.h>
 #include <gsl/gsl_randist.h>
 #include <gsl/gsl_rng.h>
+#include <limits.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
 #include "building/priv.h"
+#include "io/input.h"
 #include "lugrefit/units.h"
 
 #define GROUND_MAX_BYTES ((size_t)256 << 20)
@@ -56,86 +57,37 @@ static void ground_finish(lf_ground *g)
     }
 }
 
-/* ---- reading the whole file ------------------------------------------- */
+/* ---- the text of a record ---------------------------------------------- */
 
-static char *slurp(const char *path, size_t *len, lf_error *err)
+/* The file's text (lf_io_read_text: a pipe works, a FIFO never hangs, NUL
+ * bytes refused), at most GROUND_MAX_BYTES. */
+static char *read_record(const char *path, size_t *len, lf_error *err)
 {
-    FILE *fp = fopen(path, "rb");
-    char *buf = NULL;
-    size_t cap = 0, n = 0;
-    if (!fp) {
-        lf_error_set(err, LF_ENOINPUT, "%s: cannot open the ground motion: %s", path,
-                     strerror(errno));
-        return NULL;
-    }
-    for (;;) {
-        size_t got;
-        if (n + 65536 + 1 > cap) {
-            size_t ncap = cap ? 2 * cap : 131072;
-            char *nb;
-            if (ncap > GROUND_MAX_BYTES + 65536 + 1) {
-                lf_error_set(err, LF_EDATA, "%s: over 256 MiB: not a ground-motion record", path);
-                goto fail;
-            }
-            if (!(nb = realloc(buf, ncap))) {
-                lf_error_set(err, LF_EINTERNAL, "out of memory");
-                goto fail;
-            }
-            buf = nb, cap = ncap;
-        }
-        got = fread(buf + n, 1, 65536, fp);
-        n += got;
-        if (got < 65536) {
-            if (ferror(fp)) {
-                lf_error_set(err, LF_ENOINPUT, "%s: cannot read the ground motion", path);
-                goto fail;
-            }
-            break;
-        }
-    }
-    fclose(fp);
-    buf[n] = '\0';
-    if (memchr(buf, '\0', n)) {
-        lf_error_set(err, LF_EDATA, "%s: looks like a binary file, not a ground motion", path);
-        free(buf);
-        return NULL;
-    }
-    *len = n;
-    return buf;
-fail:
-    fclose(fp);
-    free(buf);
-    return NULL;
+    return lf_io_read_text(path, GROUND_MAX_BYTES, "ground-motion record", len, err);
 }
 
-/* Cuts the text into lines in place (LF, CRLF or CR); returns the count
- * and *lines (malloc'd array of pointers to NUL-terminated lines). */
-static size_t split_lines(char *text, size_t len, char ***lines, lf_error *err)
+/* Lines one at a time, NUL-terminated in place (LF, CRLF or CR): no array
+ * of lines, so memory stays the text's size whatever its line count. */
+typedef struct {
+    char *p, *end;
+    size_t no; /* 1-based number of the line last returned */
+} line_cursor;
+
+static char *next_line(line_cursor *c)
 {
-    size_t n = 0, cap = 0, i = 0;
-    char **v = NULL;
-    while (i < len) {
-        char *start = text + i;
-        while (i < len && text[i] != '\n' && text[i] != '\r')
-            i++;
-        if (n == cap) {
-            size_t ncap = cap ? 2 * cap : 256;
-            char **nv = realloc(v, ncap * sizeof *nv);
-            if (!nv) {
-                free(v);
-                lf_error_set(err, LF_EINTERNAL, "out of memory");
-                return (size_t)-1;
-            }
-            v = nv, cap = ncap;
-        }
-        v[n++] = start;
-        if (i < len && text[i] == '\r' && i + 1 < len && text[i + 1] == '\n')
-            text[i++] = '\0';
-        if (i < len)
-            text[i++] = '\0';
+    char *start = c->p, *q = c->p;
+    if (q >= c->end)
+        return NULL;
+    while (q < c->end && *q != '\n' && *q != '\r')
+        q++;
+    if (q < c->end) {
+        if (*q == '\r' && q + 1 < c->end && q[1] == '\n')
+            *q++ = '\0';
+        *q++ = '\0';
     }
-    *lines = v;
-    return n;
+    c->p = q;
+    c->no++;
+    return start;
 }
 
 /* 1-based character column of byte offset off in line (UTF-8 aware). */
@@ -155,6 +107,40 @@ static int lower_eq(const char *a, size_t n, const char *b)
         if (!b[i] || tolower((unsigned char)a[i]) != tolower((unsigned char)b[i]))
             return 0;
     return b[n] == '\0';
+}
+
+/* n bytes of s for a message: escaped (control characters, bytes that are
+ * not UTF-8) and at most about 40 characters. */
+static const char *quoted(char *buf, size_t size, const char *s, size_t n)
+{
+    return lf_text_escape_n(buf, size < 48 ? size : 48, s, n);
+}
+
+/* An acceleration [m/s²] no earthquake record reaches: a value beyond it is
+ * a unit mistake (mm/s² read as g), not a record. */
+static int accel_ok(double a) { return fabs(a) <= LF_GROUND_MAX_ACCEL; }
+
+/* The error for text (n bytes) read as v [unit], v·factor [m/s²] beyond
+ * accel_ok; where says which units to check. */
+static int accel_error(lf_error *err, const char *path, size_t line, size_t col, const char *text,
+                       size_t n, const char *unit, double si, const char *where)
+{
+    char tok[64];
+    quoted(tok, sizeof tok, text, n);
+    if (!isfinite(si))
+        return lf_error_set(err, LF_EDATA,
+                            "%s:%zu:%zu: '%s' %s overflows a double when converted to m/s^2",
+                            path, line, col, tok, unit);
+    if (strcmp(unit, "g") == 0)
+        return lf_error_set(err, LF_EDATA,
+                            "%s:%zu:%zu: %s g is beyond any earthquake record (at most %g g): "
+                            "are the units of %s right?",
+                            path, line, col, tok, LF_GROUND_MAX_ACCEL / LF_G_MS2, where);
+    return lf_error_set(err, LF_EDATA,
+                        "%s:%zu:%zu: %s %s (%.3g g) is beyond any earthquake record (at most %g "
+                        "g): are the units of %s right?",
+                        path, line, col, tok, unit, fabs(si) / LF_G_MS2,
+                        LF_GROUND_MAX_ACCEL / LF_G_MS2, where);
 }
 
 /* ---- PEER .AT2 --------------------------------------------------------- */
@@ -219,47 +205,56 @@ static int at2_header(const char *line, long *npts, double *dt)
     return 0;
 }
 
-lf_ground *lf_ground_read_at2(const char *path, lf_error *err)
+static lf_ground *parse_at2(char *text, size_t len, const char *path, lf_error *err)
 {
-    size_t len, nl, li, count = 0;
-    char *text, **lines = NULL;
+    line_cursor lc = {text, text + len, 0};
+    char *head[4], *line, tok[64];
+    size_t count = 0, cap, k;
     lf_ground *g = NULL;
     long npts;
     double dt, factor;
     const char *uname;
     int named;
-    if (!path) {
-        lf_error_set(err, LF_EINTERNAL, "lf_ground_read_at2: NULL path");
-        return NULL;
-    }
-    if (!(text = slurp(path, &len, err)))
-        return NULL;
-    if ((nl = split_lines(text, len, &lines, err)) == (size_t)-1)
-        goto fail;
-    if (nl < 5) {
+    for (k = 0; k < 4; k++)
+        if (!(head[k] = next_line(&lc)))
+            break;
+    if (k < 4 || lc.p >= lc.end) {
         lf_error_set(err, LF_EDATA,
                      "%s:%zu:1: a PEER .AT2 record has 4 header lines and then the values; "
                      "this file has %zu line%s",
-                     path, nl ? nl : 1, nl, nl == 1 ? "" : "s");
-        goto fail;
+                     path, lc.no ? lc.no : 1, lc.no, lc.no == 1 ? "" : "s");
+        return NULL;
     }
-    if (at2_header(lines[3], &npts, &dt) != 0) {
+    if (at2_header(head[3], &npts, &dt) != 0) {
         lf_error_set(err, LF_EDATA,
                      "%s:4:1: cannot read the number of points and the time step from line 4 "
                      "(expected \"NPTS=  1559, DT= .02000 SEC\" or \"4000  0.0100  NPTS, DT\")",
                      path);
-        goto fail;
+        return NULL;
     }
-    if (npts < 2 || npts > 100000000L || !(dt > 0.0) || !isfinite(dt)) {
-        lf_error_set(err, LF_EDATA, "%s:4:1: NPTS = %ld and DT = %g s: need NPTS >= 2 and DT > 0",
-                     path, npts, dt);
-        goto fail;
+    if (npts < 2 || npts > 100000000L || !(dt > 0.0) || !isfinite(dt) ||
+        !isfinite((double)(npts - 1) * dt)) {
+        char np[32];
+        if (npts == LONG_MAX || npts == LONG_MIN) /* strtol's saturation */
+            snprintf(np, sizeof np, "%s", "(out of range)");
+        else
+            snprintf(np, sizeof np, "%ld", npts);
+        lf_error_set(err, LF_EDATA,
+                     "%s:4:1: NPTS = %s and DT = %g s: need 2 <= NPTS <= 1e8 and DT > 0 (and a "
+                     "finite length NPTS x DT)",
+                     path, np, dt);
+        return NULL;
     }
-    named = at2_units(lines[2], &factor, &uname);
-    if (!(g = ground_alloc((size_t)npts, err)))
-        goto fail;
-    for (li = 4; li < nl; li++) {
-        char *p = lines[li];
+    named = at2_units(head[2], &factor, &uname);
+    /* every value takes at least one character and a separator: allocate
+     * what the rest of the file can hold, not what line 4 claims */
+    cap = (size_t)(lc.end - lc.p) / 2 + 1;
+    if (cap > (size_t)npts)
+        cap = (size_t)npts;
+    if (!(g = ground_alloc(cap, err)))
+        return NULL;
+    while ((line = next_line(&lc)) != NULL) {
+        char *p = line;
         for (;;) {
             char *end;
             double v;
@@ -269,19 +264,24 @@ lf_ground *lf_ground_read_at2(const char *path, lf_error *err)
                 break;
             if (count == (size_t)npts) {
                 lf_error_set(err, LF_EDATA, "%s:%zu:%zu: more values than the NPTS = %ld of line 4",
-                             path, li + 1, char_col(lines[li], (size_t)(p - lines[li])), npts);
+                             path, lc.no, char_col(line, (size_t)(p - line)), npts);
                 goto fail;
             }
-            errno = 0;
             v = strtod(p, &end);
             if (end == p || (*end && *end != ' ' && *end != '\t' && *end != ',') || !isfinite(v)) {
-                char tok[40];
-                size_t k = 0;
-                while (p[k] && p[k] != ' ' && p[k] != '\t' && k + 1 < sizeof tok)
-                    tok[k] = p[k], k++;
-                tok[k] = '\0';
+                size_t n = strcspn(p, " \t,");
                 lf_error_set(err, LF_EDATA, "%s:%zu:%zu: cannot read '%s' as an acceleration", path,
-                             li + 1, char_col(lines[li], (size_t)(p - lines[li])), tok);
+                             lc.no, char_col(line, (size_t)(p - line)),
+                             quoted(tok, sizeof tok, p, n));
+                goto fail;
+            }
+            if (!accel_ok(v * factor)) {
+                accel_error(err, path, lc.no, char_col(line, (size_t)(p - line)), p,
+                            (size_t)(end - p), uname, v * factor, "line 3");
+                goto fail;
+            }
+            if (count == cap) { /* cannot happen (see cap); never write past it */
+                lf_error_set(err, LF_EINTERNAL, "%s: more values than the file can hold", path);
                 goto fail;
             }
             g->a[count] = v * factor;
@@ -294,24 +294,41 @@ lf_ground *lf_ground_read_at2(const char *path, lf_error *err)
         lf_error_set(err, LF_EDATA,
                      "%s:%zu:1: the file ends after %zu values, but line 4 says "
                      "NPTS = %ld",
-                     path, nl, count, npts);
+                     path, lc.no, count, npts);
         goto fail;
     }
+    g->n = count;
     ground_finish(g);
     g->dt = dt;
-    snprintf(g->source, sizeof g->source, "%s", path);
-    snprintf(g->description, sizeof g->description,
-             "%s: PEER record, %ld points at %g s (%.2f s), %s%s, PGA %.4g g", path, npts, dt,
-             (double)(npts - 1) * dt, uname, named ? "" : " (line 3 names no unit: PEER's g)",
-             g->pga / LF_G_MS2);
-    free(lines);
-    free(text);
+    {
+        char shown[256];
+        lf_text_escape(shown, sizeof shown, path);
+        snprintf(g->source, sizeof g->source, "%s", shown);
+        snprintf(g->description, sizeof g->description,
+                 "%s: PEER record, %ld points at %g s (%.2f s), %s%s, PGA %.4g g", shown, npts,
+                 dt, (double)(npts - 1) * dt, uname,
+                 named ? "" : " (line 3 names no unit: PEER's g)", g->pga / LF_G_MS2);
+    }
     return g;
 fail:
     lf_ground_free(g);
-    free(lines);
-    free(text);
     return NULL;
+}
+
+lf_ground *lf_ground_read_at2(const char *path, lf_error *err)
+{
+    size_t len;
+    char *text;
+    lf_ground *g;
+    if (!path) {
+        lf_error_set(err, LF_EINTERNAL, "lf_ground_read_at2: NULL path");
+        return NULL;
+    }
+    if (!(text = read_record(path, &len, err)))
+        return NULL;
+    g = parse_at2(text, len, path, err);
+    free(text);
+    return g;
 }
 
 /* ---- CSV --------------------------------------------------------------- */
@@ -321,6 +338,8 @@ typedef struct {
     size_t n;
     size_t off; /* byte offset in the line */
 } cell;
+
+#define MAX_CELLS 64
 
 static size_t split_cells(const char *line, char sep, cell *c, size_t max)
 {
@@ -408,44 +427,39 @@ static int is_accel_name(cell n)
     return 0;
 }
 
-lf_ground *lf_ground_read_csv(const char *path, lf_error *err)
+/* A blank line or a '#' comment. */
+static int skippable(const char *p)
 {
-    size_t len, nl, li, hl = 0, n = 0, cap = 0, ncol, it = (size_t)-1, ia = (size_t)-1, k;
-    char *text, **lines = NULL, sep, tunit[32], aunit[32];
-    cell cells[64], name;
+    while (*p == ' ' || *p == '\t')
+        p++;
+    return !*p || *p == '#';
+}
+
+static lf_ground *parse_csv(char *text, size_t len, const char *path, lf_error *err)
+{
+    line_cursor lc = {text, text + len, 0};
+    size_t n = 0, cap = 0, ncol, it = (size_t)-1, ia = (size_t)-1, k, hno;
+    char *line, sep, tunit[32], aunit[32], shown[64];
+    cell cells[MAX_CELLS], name;
     lf_ground *g = NULL;
     double *t = NULL, *a = NULL, ft = 1.0, fa = 1.0, t0 = 0.0;
     lf_dimension dim;
-    if (!path) {
-        lf_error_set(err, LF_EINTERNAL, "lf_ground_read_csv: NULL path");
-        return NULL;
-    }
-    if (!(text = slurp(path, &len, err)))
-        return NULL;
     if (len >= 3 && (unsigned char)text[0] == 0xEF && (unsigned char)text[1] == 0xBB &&
         (unsigned char)text[2] == 0xBF)
         memset(text, ' ', 3);
-    if ((nl = split_lines(text, len, &lines, err)) == (size_t)-1)
-        goto fail;
-    for (hl = 0; hl < nl; hl++) {
-        const char *p = lines[hl];
-        while (*p == ' ' || *p == '\t')
-            p++;
-        if (*p && *p != '#')
-            break;
-    }
-    if (hl == nl) {
+    while ((line = next_line(&lc)) != NULL && skippable(line))
+        ;
+    if (!line) {
         lf_error_set(err, LF_EDATA,
                      "%s:1:1: empty file: expected a header such as "
                      "\"time [s],accel [g]\"",
                      path);
         goto fail;
     }
-    sep = detect_sep(lines[hl]);
-    ncol = split_cells(lines[hl], sep, cells, 64);
-    if (ncol > 64)
-        ncol = 64;
-    for (k = 0; k < ncol; k++) {
+    hno = lc.no;
+    sep = detect_sep(line);
+    ncol = split_cells(line, sep, cells, MAX_CELLS);
+    for (k = 0; k < ncol && k < MAX_CELLS; k++) {
         char u[32];
         header_split(cells[k], &name, u, sizeof u);
         if (it == (size_t)-1 && is_time_name(name)) {
@@ -460,45 +474,43 @@ lf_ground *lf_ground_read_csv(const char *path, lf_error *err)
         lf_error_set(err, LF_EDATA,
                      "%s:%zu:1: the header needs a time column (time or t) and an acceleration "
                      "column (accel, acceleration, acc, ag or a), e.g. \"time [s],accel [g]\"",
-                     path, hl + 1);
+                     path, hno);
         goto fail;
     }
     if (!tunit[0] || lf_unit_lookup(tunit, &dim, &ft) != 0 || dim != LF_DIM_TIME) {
         lf_error_set(err, LF_EDATA,
                      "%s:%zu:%zu: the time column needs a unit: s or ms, as "
                      "\"time [s]\"%s%s%s",
-                     path, hl + 1, char_col(lines[hl], cells[it].off), tunit[0] ? " (not '" : "",
-                     tunit, tunit[0] ? "')" : "");
+                     path, hno, char_col(line, cells[it].off), tunit[0] ? " (not '" : "",
+                     quoted(shown, sizeof shown, tunit, strlen(tunit)), tunit[0] ? "')" : "");
         goto fail;
     }
     if (!aunit[0] || lf_unit_lookup(aunit, &dim, &fa) != 0 || dim != LF_DIM_ACCEL) {
         lf_error_set(err, LF_EDATA,
                      "%s:%zu:%zu: the acceleration column needs a unit: g, m/s2, "
                      "m/s^2, cm/s2 or gal, as \"accel [g]\"%s%s%s",
-                     path, hl + 1, char_col(lines[hl], cells[ia].off), aunit[0] ? " (not '" : "",
-                     aunit, aunit[0] ? "')" : "");
+                     path, hno, char_col(line, cells[ia].off), aunit[0] ? " (not '" : "",
+                     quoted(shown, sizeof shown, aunit, strlen(aunit)), aunit[0] ? "')" : "");
         goto fail;
     }
-    for (li = hl + 1; li < nl; li++) {
-        const char *p = lines[li];
+    while ((line = next_line(&lc)) != NULL) {
         size_t nc, want = it > ia ? it : ia, j;
         double v[2];
-        while (*p == ' ' || *p == '\t')
-            p++;
-        if (!*p || *p == '#')
+        if (skippable(line))
             continue;
-        nc = split_cells(lines[li], sep, cells, 64);
+        nc = split_cells(line, sep, cells, MAX_CELLS);
         if (nc <= want) {
-            lf_error_set(err, LF_EDATA, "%s:%zu:%zu: %zu field%s, the header has %zu", path, li + 1,
-                         char_col(lines[li], strlen(lines[li])), nc, nc == 1 ? "" : "s", ncol);
+            lf_error_set(err, LF_EDATA, "%s:%zu:%zu: %zu field%s, the header has %zu", path, lc.no,
+                         char_col(line, strlen(line)), nc, nc == 1 ? "" : "s", ncol);
             goto fail;
         }
         for (j = 0; j < 2; j++) {
             cell c = cells[j ? ia : it];
+            const char *col = j ? "acceleration" : "time";
             char buf[64], *end;
             if (c.n == 0 || c.n >= sizeof buf) {
-                lf_error_set(err, LF_EDATA, "%s:%zu:%zu: %s in column %zu", path, li + 1,
-                             char_col(lines[li], c.off), c.n ? "cell too long" : "empty cell",
+                lf_error_set(err, LF_EDATA, "%s:%zu:%zu: %s in the %s column (%zu)", path, lc.no,
+                             char_col(line, c.off), c.n ? "cell too long" : "empty cell", col,
                              (j ? ia : it) + 1);
                 goto fail;
             }
@@ -507,10 +519,16 @@ lf_ground *lf_ground_read_csv(const char *path, lf_error *err)
             v[j] = strtod(buf, &end);
             if (*end || !isfinite(v[j])) {
                 lf_error_set(err, LF_EDATA,
-                             "%s:%zu:%zu: cannot read '%s' as a number in "
-                             "the %s column",
-                             path, li + 1, char_col(lines[li], c.off), buf,
-                             j ? "acceleration" : "time");
+                             "%s:%zu:%zu: cannot read '%s' as a number in the %s column%s", path,
+                             lc.no, char_col(line, c.off), quoted(shown, sizeof shown, c.p, c.n),
+                             col,
+                             *end == ',' ? " (a decimal comma? numbers take a decimal point)"
+                                         : "");
+                goto fail;
+            }
+            if (j && !accel_ok(v[j] * fa)) {
+                accel_error(err, path, lc.no, char_col(line, c.off), c.p, c.n, aunit, v[j] * fa,
+                            "the header");
                 goto fail;
             }
         }
@@ -532,14 +550,20 @@ lf_ground *lf_ground_read_csv(const char *path, lf_error *err)
         a[n] = v[1] * fa;
         if (n && !(t[n] > t[n - 1])) {
             lf_error_set(err, LF_EDATA, "%s:%zu:%zu: time %g s does not increase (previous %g s)",
-                         path, li + 1, char_col(lines[li], cells[it].off), t[n], t[n - 1]);
+                         path, lc.no, char_col(line, cells[it].off), t[n], t[n - 1]);
+            goto fail;
+        }
+        if (n && !isfinite(t[n] - t[0])) {
+            lf_error_set(err, LF_EDATA, "%s:%zu:%zu: time %g s: the record would last longer than "
+                         "a double can hold (it starts at %g s)",
+                         path, lc.no, char_col(line, cells[it].off), t[n], t[0]);
             goto fail;
         }
         n++;
     }
     if (n < 2) {
         lf_error_set(err, LF_EDATA, "%s:%zu:1: a ground motion needs at least two samples", path,
-                     nl);
+                     lc.no ? lc.no : 1);
         goto fail;
     }
     if (!(g = ground_alloc(n, err)))
@@ -550,50 +574,84 @@ lf_ground *lf_ground_read_csv(const char *path, lf_error *err)
         g->a[k] = a[k];
     }
     ground_finish(g);
-    snprintf(g->source, sizeof g->source, "%s", path);
-    snprintf(g->description, sizeof g->description,
-             "%s: CSV, %zu samples (irregular) over %.2f s, acceleration in %s, PGA %.4g g%s", path,
-             n, g->t[n - 1], aunit, g->pga / LF_G_MS2,
-             t0 != 0.0 ? " (times shifted to start at 0)" : "");
-    if (g->dt > 0)
-        snprintf(g->description, sizeof g->description,
-                 "%s: CSV, %zu samples every %g s over %.2f s, acceleration in %s, PGA %.4g g%s",
-                 path, n, g->dt, g->t[n - 1], aunit, g->pga / LF_G_MS2,
-                 t0 != 0.0 ? " (times shifted to start at 0)" : "");
+    {
+        char path_shown[256];
+        lf_text_escape(path_shown, sizeof path_shown, path);
+        snprintf(g->source, sizeof g->source, "%s", path_shown);
+        if (g->dt > 0)
+            snprintf(g->description, sizeof g->description,
+                     "%s: CSV, %zu samples every %g s over %.2f s, acceleration in %s, PGA %.4g g%s",
+                     path_shown, n, g->dt, g->t[n - 1], aunit, g->pga / LF_G_MS2,
+                     t0 != 0.0 ? " (times shifted to start at 0)" : "");
+        else
+            snprintf(g->description, sizeof g->description,
+                     "%s: CSV, %zu samples (irregular) over %.2f s, acceleration in %s, PGA %.4g "
+                     "g%s",
+                     path_shown, n, g->t[n - 1], aunit, g->pga / LF_G_MS2,
+                     t0 != 0.0 ? " (times shifted to start at 0)" : "");
+    }
     free(t);
     free(a);
-    free(lines);
-    free(text);
     return g;
 fail:
     free(t);
     free(a);
     lf_ground_free(g);
-    free(lines);
-    free(text);
     return NULL;
+}
+
+lf_ground *lf_ground_read_csv(const char *path, lf_error *err)
+{
+    size_t len;
+    char *text;
+    lf_ground *g;
+    if (!path) {
+        lf_error_set(err, LF_EINTERNAL, "lf_ground_read_csv: NULL path");
+        return NULL;
+    }
+    if (!(text = read_record(path, &len, err)))
+        return NULL;
+    g = parse_csv(text, len, path, err);
+    free(text);
+    return g;
+}
+
+/* Whether the text's line 4 names NPTS (a PEER record whatever its name). */
+static int looks_peer(const char *text, size_t len)
+{
+    size_t i = 0, line = 1;
+    while (i < len && line < 4) {
+        if (text[i] == '\n' || (text[i] == '\r' && (i + 1 >= len || text[i + 1] != '\n')))
+            line++;
+        i++;
+    }
+    if (line < 4)
+        return 0;
+    for (; i + 4 <= len && text[i] != '\n' && text[i] != '\r'; i++)
+        if (strncmp(text + i, "NPTS", 4) == 0)
+            return 1;
+    return 0;
 }
 
 lf_ground *lf_ground_read(const char *path, lf_error *err)
 {
-    size_t n;
-    FILE *fp;
-    char line[256];
-    int i, peer = 0;
+    size_t n, len;
+    char *text;
+    lf_ground *g;
     if (!path) {
         lf_error_set(err, LF_EINTERNAL, "lf_ground_read: NULL path");
         return NULL;
     }
+    /* read once: a pipe cannot be read a second time */
+    if (!(text = read_record(path, &len, err)))
+        return NULL;
     n = strlen(path);
-    if (n >= 4 && lower_eq(path + n - 4, 4, ".at2"))
-        return lf_ground_read_at2(path, err);
-    if ((fp = fopen(path, "rb")) != NULL) {
-        for (i = 0; i < 4 && fgets(line, sizeof line, fp); i++)
-            if (i == 3 && strstr(line, "NPTS"))
-                peer = 1;
-        fclose(fp);
-    }
-    return peer ? lf_ground_read_at2(path, err) : lf_ground_read_csv(path, err);
+    if ((n >= 4 && lower_eq(path + n - 4, 4, ".at2")) || looks_peer(text, len))
+        g = parse_at2(text, len, path, err);
+    else
+        g = parse_csv(text, len, path, err);
+    free(text);
+    return g;
 }
 
 /* ---- the synthetic record --------------------------------------------- */

@@ -23,9 +23,19 @@
  *  - A synthetic record (lf_ground_synthetic), so that the building runs
  *    without any file.
  *
+ * Files are opened as every lugrefit input (a pipe such as <(zcat
+ * rec.csv.gz) works and is read once; a FIFO without a writer reads as
+ * empty; devices and directories are refused), at most 256 MiB, and read
+ * in memory about the file's size (no per-line array).  Values are checked
+ * after the unit conversion: every acceleration finite and within
+ * LF_GROUND_MAX_ACCEL (beyond it is a unit mistake, not an earthquake),
+ * NPTS x DT finite, an AT2's NPTS not trusted for the allocation.
+ *
  * Errors are one line, "PATH:LINE:COL: message" where a position applies,
  * with the status codes of SPEC §1 (LF_ENOINPUT unreadable file, LF_EDATA
- * anything wrong inside it).  The library never prints.
+ * anything wrong inside it); what they quote from the file is escaped
+ * (lf_text_escape), and so is the path in `source` and `description`.
+ * The library never prints.
  */
 #ifndef LUGREFIT_GROUND_H
 #define LUGREFIT_GROUND_H
@@ -39,13 +49,17 @@
 extern "C" {
 #endif
 
+/* 100 g [m/s²]: no earthquake record comes near it (the largest measured
+ * peak ground accelerations are about 4 g). */
+#define LF_GROUND_MAX_ACCEL 980.665
+
 typedef struct lf_ground {
     size_t n;              /* samples (>= 2) */
     double *t;             /* [n] sample times [s], t[0] = 0, strictly increasing */
     double *a;             /* [n] ground acceleration [m/s²] */
     double dt;             /* the sampling step [s] when uniform, else 0 */
     double pga;            /* max |a| [m/s²] */
-    char source[512];      /* the path read, or "synthetic" */
+    char source[512];      /* the path read (escaped), or "synthetic" */
     char description[512]; /* one line: what, units read, length, PGA */
 } lf_ground;
 
