@@ -318,7 +318,8 @@ int lf_building_run(lf_building *b, const lf_ground *g, const lf_building_option
         size_t nw = N * N + N * ni + N * N + N * ni + 3 * n * n + n * (nd ? nd : 1) + nsteps +
                     2 * N + 5 * (nd ? nd : 1) + 2 * (nd ? nd : 1) + (nd ? nd : 1) * (nd ? nd : 1) +
                     (nd ? nd : 1) + (nd ? nd : 1) * N + (nd ? nd : 1) + N + n + n +
-                    2 * (nd ? nd : 1) + n * n;
+                    2 * (nd ? nd : 1) +
+                    2 * (nd ? nd : 1); /* Fb1, Fb2; Vold, drop */
         w = calloc(nw, sizeof *w);
         if (!w)
             return lf_error_set(err, LF_EINTERNAL, "out of memory");
