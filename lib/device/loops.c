@@ -115,6 +115,13 @@ int lf_device_loop(const lf_device *d, double volt, const lf_loops_options *opt,
         }
         if (rc != LF_OK)
             break;
+        if (!isfinite(out->energy)) { /* forces near the largest double */
+            rc = lf_error_set(err, LF_EINTERNAL,
+                              "loops: the energy of cycle %zu at %g V is not finite (the "
+                              "device's forces overflow)",
+                              c, volt);
+            break;
+        }
         out->peak = fmax(fabs(out->fmax), fabs(out->fmin));
         out->cycles = c;
         if (c > 1)
