@@ -176,6 +176,25 @@ static int used(const xp *x, int i)
     return f == 0 || (x->p.effects & f);
 }
 
+/* The name of the exported file for the generated files' comments: one
+ * line of valid UTF-8 (lf_text_escape) that cannot end a C comment ("*" and
+ * "/" kept apart) - a file whose name holds a comment's end, then code,
+ * must not put that code into a header that a simulator compiles.  (XML comments: "--" is broken
+ * where the SSV comment is written.)  Returns buf. */
+static const char *comment_safe(char *buf, size_t cap, const char *source)
+{
+    char esc[1024];
+    size_t i, j = 0;
+    lf_text_escape(esc, sizeof esc, source);
+    for (i = 0; esc[i] && j + 2 < cap; i++) {
+        buf[j++] = esc[i];
+        if (esc[i] == '*' && esc[i + 1] == '/')
+            buf[j++] = ' ';
+    }
+    buf[j] = '\0';
+    return buf;
+}
+
 /* the licence and provenance lines, each prefixed by `lead` */
 static void header_lines(sb *b, const xp *x, const char *lead)
 {
@@ -533,11 +552,16 @@ static void model_description(sb *b, const xp *x)
     const char *units[32];
     size_t nu = 0, k;
     int i, idx = 0;
-    sb lic = {0};
-    header_lines(&lic, x, "");
-    for (k = 0; lic.s && k < lic.n; k++)
-        if (lic.s[k] == '\n' || lic.s[k] == '"')
-            lic.s[k] = lic.s[k] == '"' ? '\'' : ' ';
+    sb raw = {0}, lic = {0};
+    header_lines(&raw, x, "");
+    /* one XML attribute value: newlines as spaces, markup characters as
+     * entities (a file named "R&D.json" must not break the XML) */
+    for (k = 0; raw.s && k < raw.n; k++) {
+        char c = raw.s[k];
+        sb_puts(&lic, c == '\n' ? " " : c == '"' ? "&quot;" : c == '&' ? "&amp;"
+                    : c == '<' ? "&lt;" : c == '>' ? "&gt;" : (char[2]){c, 0});
+    }
+    free(raw.s);
     sb_puts(b, "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
     sb_printf(b,
               "<fmiModelDescription fmiVersion=\"2.0\" modelName=\"%s\" guid=\"%s\"\n"
@@ -928,8 +952,11 @@ int lf_export(const lf_device *d, lf_export_format f, const char *path, const ch
     xp x;
     int rc;
     size_t i;
+    char shown[1100];
     if (!d || !path)
         return lf_error_set(err, LF_EINTERNAL, "lf_export: NULL argument");
+    if (source)
+        source = comment_safe(shown, sizeof shown, source);
     if (f == LF_EXPORT_JSON)
         return lf_device_write(d, path, err);
     if (f == LF_EXPORT_CSV)
