@@ -9,6 +9,7 @@
 #include <unistd.h>
 
 #include "common.h"
+#include "lugrefit/atomic.h"
 #include "lugrefit/building.h"
 #include "lugrefit/device.h"
 #include "lugrefit/ground.h"
@@ -119,25 +120,6 @@ static int parse_storeys(const char *s, size_t *out, size_t *n)
 }
 
 /* An output must not be an input, nor replace a device, FIFO or symlink. */
-static int check_output(const char *path, const char *const *inputs, size_t nin)
-{
-    struct stat st;
-    size_t i;
-    for (i = 0; i < nin; i++)
-        if (tool_same_file(inputs[i], path)) {
-            fprintf(stderr, "lugrefit: building: the output '%s' is also an input\n", path);
-            return LF_EUSAGE;
-        }
-    if (lstat(path, &st) == 0 && !S_ISREG(st.st_mode) && !S_ISDIR(st.st_mode)) {
-        fprintf(stderr,
-                "lugrefit: building: '%s' exists and is not a regular file; not "
-                "replaced\n",
-                path);
-        return LF_ECANTCREAT;
-    }
-    return LF_OK;
-}
-
 static int quantity(const char *cmd, const char *flag, const char *v, lf_dimension dim, double *out)
 {
     if (lf_quantity_parse(v, dim, out, NULL) != 0 || !isfinite(*out)) {
@@ -305,8 +287,9 @@ int cmd_building(int argc, char **argv)
         } else if (FLAG("--pga")) {
             if (f < 0 || quantity("building", "--pga", v, LF_DIM_ACCEL, &pga))
                 return LF_EUSAGE;
-            if (!(pga > 0))
-                return tool_usage_error("building", "--pga must be positive");
+            if (!(pga > 0) || pga > LF_GROUND_MAX_ACCEL)
+                return tool_usage_error("building", "--pga must be positive and at most 100 g "
+                                                    "(no earthquake comes near it)");
         } else if (FLAG("--seed")) {
             char *end;
             unsigned long long sd;
@@ -353,7 +336,7 @@ int cmd_building(int argc, char **argv)
                                             "--convergence apply to single runs");
     /* inputs */
     if (ground) {
-        if (!(g = lf_ground_read(ground, &err))) {
+        if (!(g = tool_ground_read(ground, &err))) {
             rc = tool_fail(&err);
             goto done;
         }
@@ -370,7 +353,7 @@ int cmd_building(int argc, char **argv)
         fprintf(stderr, "ground: no --ground given, so the documented synthetic record "
                         "(--help); give --ground FILE for a real one\n");
     if (structure) {
-        if (!(s = lf_structure_read(structure, &err))) {
+        if (!(s = tool_structure_read(structure, &err))) {
             rc = tool_fail(&err);
             goto done;
         }
@@ -378,31 +361,25 @@ int cmd_building(int argc, char **argv)
         rc = tool_fail(&err);
         goto done;
     }
-    {
-        const char *inputs[MAXDEV + 2];
-        size_t nin = 0;
-        if (ground)
-            inputs[nin++] = ground;
-        if (structure)
-            inputs[nin++] = structure;
-        for (i = 0; i < ndevfile; i++)
-            inputs[nin++] = devfile[i];
-        if (csv && (rc = check_output(csv, inputs, nin)) != LF_OK)
-            goto done;
-    }
+    /* the device files are protected as inputs before -o is checked, so
+     * that -o cannot name one of them either */
+    for (i = 0; i < ndevfile; i++)
+        (void)lf_atomic_protect(devfile[i], NULL);
+    if ((rc = tool_output_check(csv)) != LF_OK)
+        goto done;
     if (study) {
         const char *mfdf = ndevfile
                                ? devfile[0]
                                : tool_shipped_fit("thesis-table2-mfd200.json", shipbuf, sizeof shipbuf);
         char mrbuf[4096];
         const char *mrf = tool_shipped_fit("mr-bouc-wen-200kN.json", mrbuf, sizeof mrbuf);
-        if (!(dev[0] = lf_device_read(mfdf, tool_registry(), &err)) ||
-            !(mr = lf_device_read(mrf, tool_registry(), &err))) {
+        if (!(dev[0] = tool_device_read(mfdf, &err)) || !(mr = tool_device_read(mrf, &err))) {
             rc = tool_fail(&err);
             goto done;
         }
         if (!quiet)
-            fprintf(stderr, "study: MFD %s, MR damper %s, structure: %s\n", mfdf, mrf, s->name);
+            fprintf(stderr, "study: MFD %s, MR damper %s, structure: %s\n", tool_esc(mfdf),
+                    tool_esc(mrf), s->name);
         if ((rc = lf_study_thesis(s, g, dev[0], mr, &opt, &st, &err)) != LF_OK ||
             (rc = json ? lf_study_write_json(stdout, st, &err)
                        : lf_study_write_text(stdout, st, g, &err)) != LF_OK)
@@ -422,7 +399,7 @@ int cmd_building(int argc, char **argv)
             ;
         if (j < i)
             continue; /* the same file: shared below */
-        if (!(dev[i] = lf_device_read(devfile[i], tool_registry(), &err))) {
+        if (!(dev[i] = tool_device_read(devfile[i], &err))) {
             rc = tool_fail(&err);
             goto done;
         }
@@ -439,8 +416,8 @@ int cmd_building(int argc, char **argv)
             ;
         dv = dev[j < fi ? j : fi];
         {
-            const char *base = strrchr(devfile[fi], '/');
-            bd = lf_bdevice_from_device(dv, base ? base + 1 : devfile[fi], &err);
+            const char *shown = tool_esc(devfile[fi]), *base = strrchr(shown, '/');
+            bd = lf_bdevice_from_device(dv, base ? base + 1 : shown, &err);
         }
         if (!bd || (rc = lf_building_add_device_between(
                         b, strcmp(anchor, "ground") == 0 ? 0 : storeys[i] - 1, storeys[i], bd,
@@ -503,8 +480,8 @@ int cmd_building(int argc, char **argv)
     if (plots) {
         char title[160];
         if (tool_mkdir_p(plots) != 0) {
-            fprintf(stderr, "lugrefit: building: cannot create the folder '%s': %s\n", plots,
-                    strerror(errno));
+            fprintf(stderr, "lugrefit: building: cannot create the folder '%s': %s\n",
+                    tool_esc(plots), strerror(errno));
             rc = LF_ECANTCREAT;
             goto done;
         }

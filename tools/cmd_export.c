@@ -3,6 +3,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 
 #include "common.h"
 #include "lugrefit/export.h"
@@ -123,28 +124,31 @@ int cmd_export(int argc, char **argv)
                 outbuf[i] = '_';
         out = outbuf;
     }
-    if (tool_same_file(in, out))
-        return tool_usage_error("export", "the output %s is the input", out);
+    if (!(d = tool_device_read(in, &err)))
+        return tool_fail(&err);
+    /* the output, or for opensees the folder's three files, checked before
+     * anything is written: none may be the input (protected now) */
     if (f == LF_EXPORT_OPENSEES) {
-        /* the folder's three files must not be the input either */
         static const char *const files[] = {"LuGre.cpp", "example.tcl", "BUILD.txt"};
         char path[4200];
-        for (i = 0; i < 3; i++) {
+        struct stat st;
+        for (i = 0, rc = LF_OK; i < 3 && rc == LF_OK && stat(out, &st) == 0; i++) {
             snprintf(path, sizeof path, "%s/%s", out, files[i]);
-            if (tool_same_file(in, path))
-                return tool_usage_error("export", "the output %s is the input", path);
+            rc = tool_output_check(path);
         }
+    } else {
+        rc = tool_output_check(out);
     }
-    if (!(d = lf_device_read(in, tool_registry(), &err))) {
-        /* a refused effect is a usage problem of this command, not bad data */
-        return tool_fail(&err);
+    if (rc != LF_OK) {
+        lf_device_free(d);
+        return rc;
     }
     rc = lf_export(d, f, out, in, &err);
     if (rc != LF_OK)
         tool_fail(&err);
     else
-        fprintf(stderr, "lugrefit: export: %s (%s) -> %s (%s)\n", in, lf_device_model(d), out,
-                fmt);
+        fprintf(stderr, "lugrefit: export: %s (%s) -> %s (%s)\n", tool_esc(in),
+                lf_device_model(d), tool_esc(out), tool_esc(fmt));
     lf_device_free(d);
     return rc;
 }

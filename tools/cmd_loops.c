@@ -214,10 +214,12 @@ int cmd_loops(int argc, char **argv)
                                 png);
     if (csv && png && same_output(csv, png))
         return tool_usage_error("loops", "-o and --plot name the same file %s", csv);
-    if (tool_same_file(file, csv) || tool_same_file(file, png))
-        return tool_usage_error("loops", "an output is the device file %s", file);
-    if (!(dev = lf_device_read(file, tool_registry(), &err)))
+    if (!(dev = tool_device_read(file, &err)))
         return tool_fail(&err);
+    /* before the loops are run: neither output may be the device file (it
+     * is protected now), a directory, a FIFO without a reader ... */
+    if ((rc = tool_output_check(csv)) != LF_OK || (rc = tool_output_check(png)) != LF_OK)
+        goto done;
     if (damper && (strcmp(damper, "mr") == 0) != (lf_device_kind_of(dev) == LF_DEVICE_MR)) {
         rc = tool_usage_error("loops", "--damper %s, but %s is a '%s' device", damper, file,
                               lf_device_model(dev));
@@ -260,6 +262,25 @@ int cmd_loops(int argc, char **argv)
                 goto done;
             }
     }
+    {
+        /* bounded memory and work: every loop keeps one cycle of samples,
+         * and a run takes at most (cycles) x (steps per cycle) steps each */
+        double per = floor(o.rate / o.frequency + 0.5), ncyc = o.cycles ? (double)o.cycles : 500.0;
+        if ((double)nv * (per + 1.0) > 2e7) {
+            rc = tool_usage_error("loops", "%zu loop%s of %.0f samples each (--rate / --frequency) "
+                                           "would keep %.3g samples; at most 2e7: lower --rate or "
+                                           "give fewer --voltages",
+                                  nv, nv == 1 ? "" : "s", per + 1.0, (double)nv * (per + 1.0));
+            goto done;
+        }
+        if ((double)nv * per * ncyc > 1e9) {
+            rc = tool_usage_error("loops", "%zu voltage%s x %.0f steps per cycle x up to %.0f "
+                                           "cycles is %.3g steps; at most 1e9: lower --rate, "
+                                           "--cycles or the number of --voltages",
+                                  nv, nv == 1 ? "" : "s", per, ncyc, (double)nv * per * ncyc);
+            goto done;
+        }
+    }
     for (k = 0; k < nv; k++)
         if ((rc = lf_device_loop(dev, volts[k], &o, &loops[k], &err)) != LF_OK) {
             tool_fail(&err);
@@ -268,7 +289,7 @@ int cmd_loops(int argc, char **argv)
     if (!quiet) {
         FILE *out = json ? stderr : stdout;
         size_t unsettled = 0;
-        fprintf(out, "loops of %s (%s) under %.4g m at %.4g Hz, %s:\n", file,
+        fprintf(out, "loops of %s (%s) under %.4g m at %.4g Hz, %s:\n", tool_esc(file),
                 lf_device_model(dev), o.amplitude, o.frequency,
                 o.cycles ? "the last of a fixed number of cycles" : "the settled cycle");
         fprintf(out, "  %8s %7s %11s %11s %11s %13s %7s %9s\n", "volt [V]", "% vmax",
@@ -306,7 +327,8 @@ int cmd_loops(int argc, char **argv)
         fp = lf_atomic_stream(at);
         fprintf(fp, "# lugrefit loops %s (%s): x = %s m sin(2 pi %s Hz t) from rest, %s Hz "
                     "steps\n",
-                file, lf_device_model(dev), NUM(o.amplitude), NUM(o.frequency), NUM(o.rate));
+                tool_esc(file), lf_device_model(dev), NUM(o.amplitude), NUM(o.frequency),
+                NUM(o.rate));
         for (k = 0; k < nv; k++)
             fprintf(fp, "# %s V: cycle %zu, %s (peak and energy changed by %.2g from the cycle "
                         "before)\n",
@@ -324,8 +346,8 @@ int cmd_loops(int argc, char **argv)
     }
     if (png) {
         char title[4200];
-        const char *base = strrchr(file, '/');
-        snprintf(title, sizeof title, "%s (%s): %.4g m, %.3g Hz sine", base ? base + 1 : file,
+        const char *shown = tool_esc(file), *base = strrchr(shown, '/');
+        snprintf(title, sizeof title, "%s (%s): %.4g m, %.3g Hz sine", base ? base + 1 : shown,
                  lf_device_model(dev), o.amplitude, o.frequency);
         if ((rc = lf_plot_loops(png, loops, nv, vmax, title, &err)) != LF_OK) {
             tool_fail(&err);
@@ -334,7 +356,7 @@ int cmd_loops(int argc, char **argv)
     }
     if (json) {
         fputs("{\"device\": ", stdout);
-        json_string(file);
+        json_string(tool_esc(file)); /* valid UTF-8 whatever the name's bytes */
         printf(", \"model\": \"%s\", \"amplitude\": %s, \"frequency\": %s, \"vmax\": %s, "
                "\"settle\": %s, \"loops\": [",
                lf_device_model(dev), NUM(o.amplitude), NUM(o.frequency), NUM(vmax),

@@ -228,6 +228,7 @@ static void part_note(lf_device *dev, const char *name, const char *flag, int gi
 int cmd_scale(int argc, char **argv)
 {
     const char *fit = NULL, *preset = NULL, *out = NULL, *v;
+    char fitshown[4 * 4096 + 8];
     double force = NAN, k = NAN, c = NAN, vmax = NAN, tau_v = NAN, drag0 = NAN;
     double zvf = NAN, lx = NAN, lv = NAN, lf = NAN, amp = 0.0152, freq = 0.66;
     int json = 0, quiet = 0, i, r, rc = LF_OK;
@@ -323,8 +324,6 @@ int cmd_scale(int argc, char **argv)
                                          "--preset (it fixes them from Table 2)");
     if (!out && !json)
         return tool_usage_error("scale", "nothing to write: give -o MFD.json or --json");
-    if (tool_same_file(fit, out))
-        return tool_usage_error("scale", "the output %s is the input", out);
     if (!isnan(vmax) && !(vmax > 0.0))
         return tool_usage_error("scale", "--vmax must be > 0");
     if (!(freq * 2000.0 >= 8.0 && 2000.0 / freq <= 5e7))
@@ -337,9 +336,13 @@ int cmd_scale(int argc, char **argv)
     {
         /* a fitted set, or the friction element of an MFD (to scale it again,
          * with its spring, dashpot and actuator) */
-        lf_device *in = lf_device_read(fit, tool_registry(), &err);
+        lf_device *in = tool_device_read(fit, &err);
         if (!in)
             return tool_fail(&err);
+        if ((rc = tool_output_check(out)) != LF_OK) { /* not over FIT.json, ... */
+            lf_device_free(in);
+            return rc;
+        }
         if (lf_device_kind_of(in) == LF_DEVICE_MR) {
             lf_device_free(in);
             return tool_usage_error("scale", "%s is an MR damper: scale takes a fitted friction "
@@ -356,6 +359,10 @@ int cmd_scale(int argc, char **argv)
         if (!ps)
             return tool_fail(&err);
     }
+    /* from here on FIT.json's name is text (notes, the scaling block, the
+     * table): escaped, so that a name with a newline or a terminal escape
+     * neither breaks the device file's JSON nor the terminal */
+    fit = lf_text_escape(fitshown, sizeof fitshown, fit);
 
     /* the design: the law's factors, the parts, the targets */
     lf_mfd_design_init(&ds, ps);
@@ -472,7 +479,7 @@ int cmd_scale(int argc, char **argv)
         FILE *o = json ? stderr : stdout;
         const lf_paramset *el = lf_device_friction(dev);
         double w = 2.0 * 3.14159265358979323846 * freq, s2 = el->value[LF_P_SIGMA2];
-        fprintf(o, "scale %s -> %s%s\n", fit, out ? out : "(stdout)",
+        fprintf(o, "scale %s -> %s%s\n", fit, out ? tool_esc(out) : "(stdout)",
                 preset ? " (preset thesis-mfd200)" : "");
         fprintf(o, "factors: force %.6g, length %.6g, velocity %.6g (time %.6g)\n", ds.f.force,
                 ds.f.length, ds.f.velocity, ds.f.length / ds.f.velocity);

@@ -13,7 +13,10 @@
 #include <unistd.h>
 
 #include "lugrefit/atomic.h"
+#include "lugrefit/building.h"
+#include "lugrefit/device.h"
 #include "lugrefit/effect.h"
+#include "lugrefit/ground.h"
 #include "lugrefit/units.h"
 
 int tool_fail(const lf_error *err)
@@ -336,12 +339,46 @@ lf_paramset *tool_params_for_model(const char *path, const char *model, int quie
     return conv;
 }
 
-int tool_same_file(const char *in, const char *out)
+int tool_same_file(const char *a, const char *b)
 {
-    struct stat a, b;
-    if (!in || !out || stat(in, &a) != 0 || stat(out, &b) != 0)
+    struct stat sa, sb;
+    if (!a || !b || stat(a, &sa) != 0 || stat(b, &sb) != 0)
         return 0;
-    return a.st_dev == b.st_dev && a.st_ino == b.st_ino;
+    return sa.st_dev == sb.st_dev && sa.st_ino == sb.st_ino;
+}
+
+lf_device *tool_device_read(const char *path, lf_error *err)
+{
+    (void)lf_atomic_protect(path, NULL); /* an input: no output may replace it */
+    return lf_device_read(path, the_registry, err);
+}
+
+lf_ground *tool_ground_read(const char *path, lf_error *err)
+{
+    (void)lf_atomic_protect(path, NULL);
+    return lf_ground_read(path, err);
+}
+
+lf_structure *tool_structure_read(const char *path, lf_error *err)
+{
+    (void)lf_atomic_protect(path, NULL);
+    return lf_structure_read(path, err);
+}
+
+int tool_output_check(const char *path)
+{
+    lf_error err = {0};
+    if (!path || lf_atomic_check(path, &err) == LF_OK)
+        return LF_OK;
+    return tool_fail(&err);
+}
+
+const char *tool_esc(const char *s)
+{
+    static char buf[4][4 * 4096 + 8];
+    static unsigned k;
+    char *b = buf[k++ % 4];
+    return lf_text_escape(b, sizeof buf[0], s);
 }
 
 #ifndef LUGREFIT_SRC_DATADIR

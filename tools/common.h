@@ -113,10 +113,31 @@ lf_paramset *tool_params_read(const char *path, lf_error *err);
 lf_paramset *tool_params_for_model(const char *path, const char *model, int quiet,
                                    lf_error *err);
 
-/* 1 when out names the same existing file as in (an output must never
- * replace one of its command's inputs, SPEC 1); 0 otherwise or if either is
- * NULL. */
-int tool_same_file(const char *in, const char *out);
+/* 1 when a and b name the same existing file; 0 otherwise or if either is
+ * NULL.  (An output over an input is refused by lf_atomic itself once the
+ * input is protected: tool_output_check.) */
+int tool_same_file(const char *a, const char *b);
+
+/* The inputs of the device commands, read as the other inputs are: each
+ * path is protected first (lf_atomic_protect: no output of this run may
+ * replace it), then read (device files with the tools' registry). */
+struct lf_device;
+struct lf_ground;
+struct lf_structure;
+struct lf_device *tool_device_read(const char *path, lf_error *err);
+struct lf_ground *tool_ground_read(const char *path, lf_error *err);
+struct lf_structure *tool_structure_read(const char *path, lf_error *err);
+
+/* Checks before a long run that output path (NULL: nothing) would be
+ * accepted (lf_atomic_check: not an input of this command, not a
+ * directory, a FIFO with a reader ...).  LF_OK, or prints the reason and
+ * returns LF_ECANTCREAT (73).  Protect the inputs first. */
+int tool_output_check(const char *path);
+
+/* s escaped for a line of text (lf_text_escape: no control characters, no
+ * bytes that are not UTF-8), for the paths and names a report prints.  The
+ * text lives until the fourth next call. */
+const char *tool_esc(const char *s);
 
 /* Monotonic clock [s]. */
 double tool_now(void);
