@@ -60,7 +60,7 @@ done < MANIFEST
 # every file of the corpus is a case; and there are enough of them
 orphans=""
 nfiles=0
-for f in csv/* params/* model/* units/* findings/*; do
+for f in csv/* params/* model/* units/* findings/* device/* structure/* ground/*; do
   nfiles=$((nfiles + 1))
   [ -n "${listed[$f]:-}" ] || orphans+=" $f"
 done
