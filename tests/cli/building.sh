@@ -101,7 +101,7 @@ printf '{"format": "lugrefit-structure/1", "storeys": [\n' > badst.json
 check_eval "malformed structure file: 65 with line:column" \
   '[ $(code "$BIN" building --structure badst.json) = 65 ] && grep -q "badst.json:2:" err.txt'
 cp rec.csv same.csv
-check_eval "an output that is an input: 64" '[ $(code "$BIN" building --ground same.csv -o same.csv) = 64 ]'
+check_eval "an output that is an input: 73" '[ $(code "$BIN" building --ground same.csv -o same.csv) = 73 ] && grep -q "is an input of this command" err.txt'
 check_eval "... the input is untouched" 'cmp -s rec.csv same.csv'
 check_eval "--help teaches the controls" '"$BIN" building --help | grep -q "sliding"'
 finish

@@ -260,7 +260,7 @@ expect_exit 65 "malformed JSON" "$BIN" export bad2.json --format csv -o n.csv
 check_eval "... at a 1-based line:column" 'grep -q "bad2.json:2:[1-9]" err.txt'
 
 mkdir -p osin && cp "$SRC/fits/friction-13kip.json" osin/BUILD.txt
-expect_exit 64 "an opensees folder holding the input as one of its files" "$BIN" export osin/BUILD.txt --format opensees -o osin
+expect_exit 73 "an opensees folder holding the input as one of its files" "$BIN" export osin/BUILD.txt --format opensees -o osin
 check_eval "... the input is untouched" 'cmp -s osin/BUILD.txt "$SRC/fits/friction-13kip.json" && [ ! -e osin/LuGre.cpp ]'
 expect_exit 64 "an unknown format" "$BIN" export "$SRC/fits/friction-13kip.json" --format exe
 check_eval "nothing half-written" 'no_leftovers .'
