@@ -355,7 +355,12 @@ lf_structure *lf_structure_read(const char *path, lf_error *err)
     }
     j = json_object_get(root, "format");
     if (!json_is_string(j) || strcmp(json_string_value(j), "lugrefit-structure/1") != 0) {
-        lf_error_set(err, LF_EDATA, "%s: \"format\" must be \"lugrefit-structure/1\"", path);
+        char found[96] = "";
+        if (json_is_string(j))
+            lf_text_escape(found, sizeof found, json_string_value(j));
+        lf_error_set(err, LF_EDATA, "%s: \"format\" must be \"lugrefit-structure/1\" (%s%s%s)",
+                     path, !j ? "missing" : json_is_string(j) ? "found \"" : "found a JSON value that is not a string",
+                     found, json_is_string(j) ? "\"" : "");
         goto fail;
     }
     if ((j = json_object_get(root, "storeys")) != NULL) {
