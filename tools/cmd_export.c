@@ -11,7 +11,7 @@
 static void help(void)
 {
     printf(
-        "usage: lugrefit export P.json --format FORMAT [-o PATH]\n\n"
+        "usage: lugrefit export P.json --format FORMAT [-o PATH] [--quiet]\n\n"
         "Writes the parameter set P.json (a fit: lugre or lugre+EFFECTS) in a form a\n"
         "simulator loads as it is. Every code export carries lugrefit's exact zero-order-\n"
         "hold step - the velocity of a step is the displacement increment over the step,\n"
@@ -42,6 +42,7 @@ static void help(void)
         "  json      -o P2.json: the parameter set (lugrefit-params/1).\n"
         "  csv       -o P.csv: name,value,unit.\n"
         "Without -o the output is named after P.json (P.h, P.m, P.fmu, P-opensees/, ...).\n"
+        "--quiet: no line on stderr saying what was written (errors only).\n"
         "The file names NAME (the C prefix, the MATLAB function, the FMU's model\n"
         "identifier) and must end in the format's .h, .m or .fmu; NAME must be a C\n"
         "identifier, and for matlab a MATLAB function name too (a letter first, at most\n"
@@ -82,14 +83,16 @@ int cmd_export(int argc, char **argv)
     lf_export_format f;
     lf_error err = {0};
     lf_device *d;
-    int i, r, rc;
+    int i, r, rc, quiet = 0;
     for (i = 1; i < argc; i++) {
         const char *a = argv[i];
         if (tool_is_help(a)) {
             help();
             return 0;
         }
-        if ((r = tool_flag_value(argc, argv, &i, "--format", &v)) != 0) {
+        if (tool_flag(argv, i, "--quiet")) {
+            quiet = 1;
+        } else if ((r = tool_flag_value(argc, argv, &i, "--format", &v)) != 0) {
             if (r < 0)
                 return LF_EUSAGE;
             fmt = v;
@@ -146,7 +149,7 @@ int cmd_export(int argc, char **argv)
     rc = lf_export(d, f, out, in, &err);
     if (rc != LF_OK)
         tool_fail(&err);
-    else
+    else if (!quiet)
         fprintf(stderr, "lugrefit: export: %s (%s) -> %s (%s)\n", tool_esc(in),
                 lf_device_model(d), tool_esc(out), tool_esc(fmt));
     lf_device_free(d);
