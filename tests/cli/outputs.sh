@@ -24,6 +24,13 @@ import json; d = json.load(open('p.json')); d['model'] = 'lugre+offset'
 d['parameters']['F0'] = {'value': 3000, 'unit': 'N'}; json.dump(d, open('po.json', 'w'))"
 "$BIN" synth --params po.json --duration 6 --noise 300N --seed 5 -o dd.csv 2>/dev/null
 check_eval "two small tests to work on" '[ -s d.csv ] && [ -s dd.csv ]'
+# the device commands' inputs: an MFD (and the same file without an
+# extension, for loops --plot, which takes only .png or no extension), a
+# ground motion
+"$BIN" scale p.json --force-scale 1 -o m.json --quiet 2>/dev/null
+cp m.json mdev
+cp "$SRC/tests/corpus/ground/good.csv" g.csv
+check_eval "a device file and a ground motion to work on" '[ -s m.json ] && [ -s g.csv ]'
 root=0
 [ "$(id -u)" = 0 ] && root=1
 
@@ -37,6 +44,12 @@ cases=(
   "fit --report|fit d.csv --report @|d.csv"
   "diagnose -o|diagnose dd.csv --params p.json --candidates offset -o @|p.json"
   "synth -o|synth --params p.json --duration 1 -o @|p.json"
+  "scale -o|scale p.json --force-scale 1 -o @|p.json"
+  "loops -o|loops mdev --cycles 3 -o @|mdev"
+  "loops --plot|loops mdev --cycles 3 --plot @|mdev"
+  "export -o (json)|export m.json --format json -o @|m.json"
+  "export -o (csv)|export m.json --format csv -o @|m.json"
+  "building -o|building --ground g.csv --duration 0.5 -o @|g.csv"
 )
 run_case() { # template path -> runs it, output in out.txt/err.txt, echoes the exit code
   local cmd=${1//@/$2}
@@ -121,6 +134,48 @@ before=$(sum_of d.csv)
 rc=$(run_case "diagnose d.csv --params p.json --candidates offset --plots @" dfigs)
 check_eval "diagnose --plots DIR with a figure linked to the input: 73, input untouched" \
   '[ "$rc" = 73 ] && [ "$(sum_of d.csv)" = "$before" ]'
+# building --plots DIR: the same rules for its figures
+rm -rf bfigs && mkdir bfigs && ln -s ../g.csv bfigs/drift.png
+before=$(sum_of g.csv)
+rc=$(run_case "building --ground g.csv --duration 0.5 --plots @" bfigs)
+check_eval "building --plots DIR with a figure linked to the ground motion: 73, input untouched" \
+  '[ "$rc" = 73 ] && [ "$(sum_of g.csv)" = "$before" ]'
+rm -rf bfigs && mkdir bfigs && mkfifo bfigs/accel.png
+rc=$(run_case "building --ground g.csv --duration 0.5 --plots @" bfigs)
+check_eval "building --plots DIR with a FIFO without a reader in a figure's place: 73, still a FIFO" \
+  '[ "$rc" = 73 ] && [ -p bfigs/accel.png ] && no_leftovers bfigs'
+# building: every input is protected, the device file and the structure too
+cp "$SRC/tests/corpus/structure/good-shear.json" st.json
+for inp in m.json st.json; do
+  before=$(sum_of $inp)
+  rc=$(run_case "building --ground g.csv --structure st.json --device m.json --duration 0.5 -o @" $inp)
+  check_eval "building -o over its input $inp: 73, untouched" \
+    '[ "$rc" = 73 ] && [ "$(sum_of $inp)" = "$before" ] && grep -q "is an input of this command" err.txt'
+done
+# the code exports are named NAME.h / NAME.m / NAME.fmu: links, FIFOs and
+# inputs under such names
+echo old > target.h && ln -sf target.h link.h
+rc=$(run_case "export p.json --format c -o @" link.h)
+check_eval "export --format c to a link: followed (exit $rc), still a link, the header written" \
+  '[ "$rc" = 0 ] && [ -L link.h ] && grep -q LINK_IMPLEMENTATION target.h'
+cp p.json pin.h
+before=$(sum_of pin.h)
+rc=$(run_case "export pin.h --format c -o @" pin.h)
+check_eval "export --format c over its own input: 73, untouched" \
+  '[ "$rc" = 73 ] && [ "$(sum_of pin.h)" = "$before" ]'
+rm -f lf.fmu && mkfifo lf.fmu
+cat lf.fmu > fmu.got &
+reader=$!
+sleep 0.2
+rc=$(run_case "export p.json --format fmu -o @" lf.fmu)
+wait $reader 2>/dev/null
+check_eval "export --format fmu into a FIFO with a reader: a whole zip (exit $rc), still a FIFO" \
+  '[ "$rc" = 0 ] && [ -p lf.fmu ] && python3 -c "import zipfile,sys; z = zipfile.ZipFile(sys.argv[1]); assert z.testzip() is None and \"modelDescription.xml\" in z.namelist()" fmu.got'
+rm -rf osd && mkdir osd && cp p.json pos.json && ln -s ../pos.json osd/LuGre.cpp
+before=$(sum_of pos.json)
+rc=$(run_case "export pos.json --format opensees -o @" osd)
+check_eval "export --format opensees with DIR/LuGre.cpp linked to the input: 73, input untouched, nothing written" \
+  '[ "$rc" = 73 ] && [ "$(sum_of pos.json)" = "$before" ] && [ ! -e osd/example.tcl ]'
 # synth writes OUT.truth.json too
 echo keep > s.truth.json && ln -sf s.truth.json l.truth.json
 rc=$(run_case "synth --params p.json --duration 1 -o @" l.csv)
