@@ -67,7 +67,7 @@ add_test(NAME cli_export
 # The fuzz harnesses (tests/fuzz) as regression tests: each runs, without
 # libFuzzer, over the inputs the fuzzers found (tests/fuzz/regress/NAME)
 # and over the malformed-input corpus of its reader.
-foreach(h csv params model replay)
+foreach(h csv params model replay ground)
   add_executable(fuzz_${h}_run ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/fuzz_${h}.c
                  ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/driver.c)
   target_compile_definitions(fuzz_${h}_run PRIVATE _POSIX_C_SOURCE=200809L)
@@ -78,7 +78,8 @@ set(LF_FUZZ_REGRESS_csv ${CMAKE_CURRENT_SOURCE_DIR}/corpus/csv ${CMAKE_CURRENT_S
 set(LF_FUZZ_REGRESS_params ${CMAKE_CURRENT_SOURCE_DIR}/corpus/params ${CMAKE_CURRENT_SOURCE_DIR}/corpus/good)
 set(LF_FUZZ_REGRESS_model ${CMAKE_CURRENT_SOURCE_DIR}/corpus/model ${CMAKE_CURRENT_SOURCE_DIR}/corpus/units)
 set(LF_FUZZ_REGRESS_replay)
-foreach(h csv params model replay)
+set(LF_FUZZ_REGRESS_ground ${CMAKE_CURRENT_SOURCE_DIR}/corpus/ground)
+foreach(h csv params model replay ground)
   add_test(NAME fuzz_regress_${h}
            COMMAND fuzz_${h}_run ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/regress/${h} ${LF_FUZZ_REGRESS_${h}})
 endforeach()

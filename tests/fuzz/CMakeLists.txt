@@ -23,7 +23,7 @@ target_link_libraries(lugrefit_fuzzlib PUBLIC lugrefit_libcsv PkgConfig::GSL Pkg
 set_source_files_properties(${PROJECT_SOURCE_DIR}/lib/replay/kernel.c
   ${PROJECT_SOURCE_DIR}/lib/replay/generic.c
   PROPERTIES COMPILE_OPTIONS "-O3;-fno-math-errno;-fno-trapping-math")
-foreach(h csv params model replay)
+foreach(h csv params model replay ground)
   add_executable(fuzz_${h} ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_${h}.c)
   target_compile_options(fuzz_${h} PRIVATE -fsanitize=fuzzer ${LF_FUZZ_SAN})
   target_link_options(fuzz_${h} PRIVATE -fsanitize=fuzzer ${LF_FUZZ_SAN})

@@ -1,9 +1,9 @@
 #!/usr/bin/env bash
 # Makes the seed corpora of the fuzz harnesses from the shipped data and the
-# tests: seed.sh SRC_DIR OUT_DIR  ->  OUT_DIR/{csv,params,model,replay}/
+# tests: seed.sh SRC_DIR OUT_DIR  ->  OUT_DIR/{csv,params,model,replay,ground}/
 set -eu
 SRC=$1 OUT=$2
-mkdir -p "$OUT"/{csv,params,model,replay}
+mkdir -p "$OUT"/{csv,params,model,replay,ground}
 # CSV: the head of every shipped test (the fuzzer's inputs stay small), the
 # malformed-input corpus and the issue's reproducers
 for f in "$SRC"/datasets/*.csv; do
@@ -33,4 +33,10 @@ for k in range(64):
         b = bytes([(1 << k) >> 8 & 0xff, (1 << k) & 0xff]) + b[2:]
     open(f"{sys.argv[1]}/seed-{k:02d}", "wb").write(b)
 PY
-echo "seeds in $OUT: $(ls "$OUT/csv" | wc -l) csv, $(ls "$OUT/params" | wc -l) params, $(ls "$OUT/model" | wc -l) model, $(ls "$OUT/replay" | wc -l) replay"
+# ground motions: the corpus (AT2 and CSV, good and bad), and the head of
+# the El Centro record when ../shared is there (not part of the project)
+cp "$SRC"/tests/corpus/ground/* "$OUT/ground/"
+for f in "$SRC"/../shared/datasets/ground-motions/*.AT2; do
+  if [ -f "$f" ]; then head -n 40 "$f" > "$OUT/ground/head-$(basename "$f")"; fi
+done
+echo "seeds in $OUT: $(ls "$OUT/csv" | wc -l) csv, $(ls "$OUT/params" | wc -l) params, $(ls "$OUT/model" | wc -l) model, $(ls "$OUT/replay" | wc -l) replay, $(ls "$OUT/ground" | wc -l) ground"
