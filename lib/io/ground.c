@@ -315,22 +315,6 @@ fail:
     return NULL;
 }
 
-lf_ground *lf_ground_read_at2(const char *path, lf_error *err)
-{
-    size_t len;
-    char *text;
-    lf_ground *g;
-    if (!path) {
-        lf_error_set(err, LF_EINTERNAL, "lf_ground_read_at2: NULL path");
-        return NULL;
-    }
-    if (!(text = read_record(path, &len, err)))
-        return NULL;
-    g = parse_at2(text, len, path, err);
-    free(text);
-    return g;
-}
-
 /* ---- CSV --------------------------------------------------------------- */
 
 typedef struct {
@@ -600,22 +584,6 @@ fail:
     return NULL;
 }
 
-lf_ground *lf_ground_read_csv(const char *path, lf_error *err)
-{
-    size_t len;
-    char *text;
-    lf_ground *g;
-    if (!path) {
-        lf_error_set(err, LF_EINTERNAL, "lf_ground_read_csv: NULL path");
-        return NULL;
-    }
-    if (!(text = read_record(path, &len, err)))
-        return NULL;
-    g = parse_csv(text, len, path, err);
-    free(text);
-    return g;
-}
-
 /* Whether the text's line 4 names NPTS (a PEER record whatever its name). */
 static int looks_peer(const char *text, size_t len)
 {
@@ -633,25 +601,47 @@ static int looks_peer(const char *text, size_t len)
     return 0;
 }
 
-lf_ground *lf_ground_read(const char *path, lf_error *err)
+/* lf_ground_read's choice: by the name, else by line 4. */
+static lf_ground *parse_any(char *text, size_t len, const char *path, lf_error *err)
 {
-    size_t n, len;
+    size_t n = strlen(path);
+    if ((n >= 4 && lower_eq(path + n - 4, 4, ".at2")) || looks_peer(text, len))
+        return parse_at2(text, len, path, err);
+    return parse_csv(text, len, path, err);
+}
+
+/* Reads path once (a pipe cannot be read a second time) and parses it. */
+static lf_ground *read_with(const char *path, const char *fn,
+                            lf_ground *(*parse)(char *, size_t, const char *, lf_error *),
+                            lf_error *err)
+{
+    size_t len;
     char *text;
     lf_ground *g;
     if (!path) {
-        lf_error_set(err, LF_EINTERNAL, "lf_ground_read: NULL path");
+        lf_error_set(err, LF_EINTERNAL, "%s: NULL path", fn);
         return NULL;
     }
-    /* read once: a pipe cannot be read a second time */
     if (!(text = read_record(path, &len, err)))
         return NULL;
-    n = strlen(path);
-    if ((n >= 4 && lower_eq(path + n - 4, 4, ".at2")) || looks_peer(text, len))
-        g = parse_at2(text, len, path, err);
-    else
-        g = parse_csv(text, len, path, err);
+    g = parse(text, len, path, err);
     free(text);
     return g;
+}
+
+lf_ground *lf_ground_read_at2(const char *path, lf_error *err)
+{
+    return read_with(path, "lf_ground_read_at2", parse_at2, err);
+}
+
+lf_ground *lf_ground_read_csv(const char *path, lf_error *err)
+{
+    return read_with(path, "lf_ground_read_csv", parse_csv, err);
+}
+
+lf_ground *lf_ground_read(const char *path, lf_error *err)
+{
+    return read_with(path, "lf_ground_read", parse_any, err);
 }
 
 /* ---- the synthetic record --------------------------------------------- */

@@ -22,6 +22,26 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
         }                                                                              \
     } while (0)
 
+/* The input as a file the readers open by name: a memfd (nothing touches
+ * the disk), rewritten for every input; returns its /proc/self/fd path.
+ * Needs _GNU_SOURCE, <sys/mman.h> and <unistd.h> (memfd_create, pwrite). */
+#ifdef MFD_CLOEXEC
+static inline const char *fuzz_file(const uint8_t *data, size_t size)
+{
+    static int fd = -1;
+    static char path[64];
+    if (fd < 0) {
+        fd = memfd_create("fuzz.input", 0);
+        if (fd < 0)
+            abort();
+        snprintf(path, sizeof path, "/proc/self/fd/%d", fd);
+    }
+    if (ftruncate(fd, 0) != 0 || (size && pwrite(fd, data, size, 0) != (ssize_t)size))
+        abort();
+    return path;
+}
+#endif
+
 /* A failure is reported as the library promises: a known status and one
  * line of text without control characters. */
 static inline void fuzz_check_error(const lf_error *err, int status)

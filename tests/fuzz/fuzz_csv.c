@@ -14,20 +14,11 @@
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 {
-    static int fd = -1;
-    static char path[64];
     lf_csv_options opt;
     lf_error err;
     lf_history *h;
     size_t i;
-    if (fd < 0) {
-        fd = memfd_create("fuzz.csv", 0);
-        if (fd < 0)
-            abort();
-        snprintf(path, sizeof path, "/proc/self/fd/%d", fd);
-    }
-    if (ftruncate(fd, 0) != 0 || (size && pwrite(fd, data, size, 0) != (ssize_t)size))
-        abort();
+    const char *path = fuzz_file(data, size);
     lf_csv_default_options(&opt);
     if (size > 0 && data[0] == '\x01')
         opt.max_line = 16 + (size > 1 ? data[1] : 0);

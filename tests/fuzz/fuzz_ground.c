@@ -17,21 +17,12 @@
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 {
-    static int fd = -1;
-    static char path[64];
     lf_error err;
     lf_ground *g;
     double peak = 0.0, out[64], h;
     size_t i;
     int which = (int)(size % 3);
-    if (fd < 0) {
-        fd = memfd_create("fuzz.ground", 0);
-        if (fd < 0)
-            abort();
-        snprintf(path, sizeof path, "/proc/self/fd/%d", fd);
-    }
-    if (ftruncate(fd, 0) != 0 || (size && pwrite(fd, data, size, 0) != (ssize_t)size))
-        abort();
+    const char *path = fuzz_file(data, size);
     lf_error_clear(&err);
     g = which == 0 ? lf_ground_read_at2(path, &err)
         : which == 1 ? lf_ground_read_csv(path, &err)
