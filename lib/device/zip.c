@@ -5,6 +5,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "io/crc32.h"
 #include "lugrefit/atomic.h"
 #include "lugrefit/export.h"
 
@@ -21,19 +22,6 @@ struct lf_zip {
     size_t n, cap;
     uint32_t pos;
 };
-
-static uint32_t crc32_of(const unsigned char *p, size_t n)
-{
-    uint32_t c = 0xffffffffu;
-    size_t i;
-    int k;
-    for (i = 0; i < n; i++) {
-        c ^= p[i];
-        for (k = 0; k < 8; k++)
-            c = (c >> 1) ^ (0xedb88320u & (0u - (c & 1u)));
-    }
-    return ~c;
-}
 
 static void put16(FILE *fp, unsigned v)
 {
@@ -103,7 +91,7 @@ int lf_zip_add(lf_zip *z, const char *name, const void *data, size_t size, unsig
     if (!(e->name = malloc(len + 1)))
         return lf_error_set(err, LF_EINTERNAL, "out of memory");
     memcpy(e->name, name, len + 1);
-    e->crc = crc32_of(data, size);
+    e->crc = lf_crc32(data, size);
     e->size = (uint32_t)size;
     e->offset = z->pos;
     e->mode = mode;

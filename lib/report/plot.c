@@ -21,6 +21,7 @@
 
 #include <plplot/plplot.h>
 
+#include "io/crc32.h"
 #include "lugrefit/atomic.h"
 
 /* cmap0 colours (the list is in priv.h, shared with fit_report.c) */
@@ -77,20 +78,6 @@ static int mem_close(void *c)
     return 0;
 }
 
-/* CRC-32 of PNG chunks (ISO 3309, polynomial 0xedb88320). */
-static unsigned long png_crc(const unsigned char *p, size_t n)
-{
-    unsigned long c = 0xffffffffUL;
-    size_t i;
-    int k;
-    for (i = 0; i < n; i++) {
-        c ^= p[i];
-        for (k = 0; k < 8; k++)
-            c = (c >> 1) ^ (0xedb88320UL & (0UL - (c & 1UL)));
-    }
-    return c ^ 0xffffffffUL;
-}
-
 static unsigned long be32(const unsigned char *p)
 {
     return ((unsigned long)p[0] << 24) | ((unsigned long)p[1] << 16) | ((unsigned long)p[2] << 8) |
@@ -110,7 +97,7 @@ static const char *png_check(const unsigned char *p, size_t n)
         const unsigned char *type = p + off + 4;
         if (len > 0x7fffffffUL || len > n - off - 12)
             return "a chunk runs past the end (the image is truncated)";
-        if (be32(p + off + 8 + len) != png_crc(type, 4 + (size_t)len))
+        if (be32(p + off + 8 + len) != lf_crc32(type, 4 + (size_t)len))
             return "a chunk's CRC does not match";
         if (first && (memcmp(type, "IHDR", 4) != 0 || len != 13))
             return "the first chunk is not IHDR";
