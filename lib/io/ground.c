@@ -776,38 +776,36 @@ double lf_ground_at(const lf_ground *g, double t)
     return g->a[lo] + (g->a[hi] - g->a[lo]) * (t - g->t[lo]) / (g->t[hi] - g->t[lo]);
 }
 
-/* ∫ a over [0, t] of the piecewise-linear record, with the running segment
- * index *seg (monotone use: t non-decreasing between calls). */
-static double cumulative(const lf_ground *g, double t, size_t *seg, double *acc_before)
+/* a at x in segment j = [t[j], t[j+1]] (a weighted mean: no difference of
+ * two values that could overflow). */
+static double seg_at(const lf_ground *g, size_t j, double x)
 {
-    size_t i = *seg;
-    double tl, al, ar, tr, a_t;
-    if (t <= 0.0)
-        return 0.0;
-    while (i + 1 < g->n && g->t[i + 1] <= t) {
-        *acc_before += 0.5 * (g->a[i] + g->a[i + 1]) * (g->t[i + 1] - g->t[i]);
-        i++;
-    }
-    *seg = i;
-    if (i + 1 >= g->n)
-        return *acc_before; /* past the end: a = 0 */
-    tl = g->t[i], tr = g->t[i + 1], al = g->a[i], ar = g->a[i + 1];
-    a_t = al + (ar - al) * (t - tl) / (tr - tl);
-    return *acc_before + 0.5 * (al + a_t) * (t - tl);
+    double w = (x - g->t[j]) / (g->t[j + 1] - g->t[j]);
+    return (1.0 - w) * g->a[j] + w * g->a[j + 1];
 }
 
 int lf_ground_resample(const lf_ground *g, double h, size_t nsteps, double *out, lf_error *err)
 {
-    size_t k, seg = 0;
-    double before = 0.0, prev = 0.0;
+    size_t k, i = 0;
     if (!g || g->n < 2 || (!out && nsteps))
         return lf_error_set(err, LF_EINTERNAL, "lf_ground_resample: NULL or empty record");
     if (!(h > 0.0) || !isfinite(h))
         return lf_error_set(err, LF_EUSAGE, "the integration step must be positive (got %g s)", h);
+    /* each step's mean straight from the segments it overlaps, weighted by
+     * the share of the step they cover: never a running integral (which
+     * overflows for a long record and loses digits in the differences of
+     * two large sums); O(n + nsteps) with the running segment i */
     for (k = 0; k < nsteps; k++) {
-        double c = cumulative(g, (double)(k + 1) * h, &seg, &before);
-        out[k] = (c - prev) / h;
-        prev = c;
+        double t0 = (double)k * h, t1 = (double)(k + 1) * h, sum = 0.0;
+        size_t j;
+        while (i + 1 < g->n && g->t[i + 1] <= t0)
+            i++;
+        for (j = i; j + 1 < g->n && g->t[j] < t1; j++) {
+            double lo = fmax(t0, g->t[j]), hi = fmin(t1, g->t[j + 1]);
+            if (hi > lo)
+                sum += (0.5 * seg_at(g, j, lo) + 0.5 * seg_at(g, j, hi)) * ((hi - lo) / h);
+        }
+        out[k] = sum;
     }
     return LF_OK;
 }
