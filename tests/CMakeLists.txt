@@ -34,10 +34,17 @@ target_include_directories(lf_plugin_ripple PRIVATE ${PROJECT_SOURCE_DIR}/lib/in
 target_link_libraries(lf_plugin_ripple PRIVATE lugrefit_warnings)
 set_target_properties(lf_plugin_ripple PROPERTIES PREFIX "" OUTPUT_NAME ripple
   LIBRARY_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/plugin)
+# A plugin whose constructor leaves a mark (when does a plugin's code run?).
+add_library(lf_plugin_constructor MODULE ${CMAKE_CURRENT_SOURCE_DIR}/plugin/constructor.c)
+target_include_directories(lf_plugin_constructor PRIVATE ${PROJECT_SOURCE_DIR}/lib/include)
+target_link_libraries(lf_plugin_constructor PRIVATE lugrefit_warnings)
+set_target_properties(lf_plugin_constructor PROPERTIES PREFIX "" OUTPUT_NAME constructor
+  LIBRARY_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/plugin)
 add_test(NAME cli_plugin
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/plugin.sh $<TARGET_FILE:lugrefit_cli>
                  ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/cli-work/plugin
-                 $<TARGET_FILE:lf_plugin_ripple> $<TARGET_FILE:lugrefit>)
+                 $<TARGET_FILE:lf_plugin_ripple> $<TARGET_FILE:lugrefit>
+                 $<TARGET_FILE:lf_plugin_constructor>)
 
 # lugrefit export (issue 10): the suite's FMI 2.0 host and the OpenSees
 # stand-in driver (tests/export/); export.sh builds and runs every export.
@@ -56,3 +63,26 @@ add_test(NAME cli_export
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/export.sh $<TARGET_FILE:lugrefit_cli>
                  ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/cli-work/export
                  $<TARGET_FILE:lf_fmi_host> $<TARGET_FILE:lf_opensees_driver>)
+
+# The fuzz harnesses (tests/fuzz) as regression tests: each runs, without
+# libFuzzer, over the inputs the fuzzers found (tests/fuzz/regress/NAME)
+# and over the malformed-input corpus of its reader.
+foreach(h csv params model replay ground)
+  add_executable(fuzz_${h}_run ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/fuzz_${h}.c
+                 ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/driver.c)
+  target_compile_definitions(fuzz_${h}_run PRIVATE _POSIX_C_SOURCE=200809L)
+  target_link_libraries(fuzz_${h}_run PRIVATE lugrefit m)
+  set_target_properties(fuzz_${h}_run PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+endforeach()
+set(LF_FUZZ_REGRESS_csv ${CMAKE_CURRENT_SOURCE_DIR}/corpus/csv ${CMAKE_CURRENT_SOURCE_DIR}/corpus/findings)
+set(LF_FUZZ_REGRESS_params ${CMAKE_CURRENT_SOURCE_DIR}/corpus/params ${CMAKE_CURRENT_SOURCE_DIR}/corpus/good)
+set(LF_FUZZ_REGRESS_model ${CMAKE_CURRENT_SOURCE_DIR}/corpus/model ${CMAKE_CURRENT_SOURCE_DIR}/corpus/units)
+set(LF_FUZZ_REGRESS_replay)
+set(LF_FUZZ_REGRESS_ground ${CMAKE_CURRENT_SOURCE_DIR}/corpus/ground)
+foreach(h csv params model replay ground)
+  add_test(NAME fuzz_regress_${h}
+           COMMAND fuzz_${h}_run ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/regress/${h} ${LF_FUZZ_REGRESS_${h}})
+endforeach()
+if(LUGREFIT_FUZZ)
+  add_subdirectory(fuzz)
+endif()

@@ -3,6 +3,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 
 #include "common.h"
 #include "lugrefit/export.h"
@@ -10,7 +11,7 @@
 static void help(void)
 {
     printf(
-        "usage: lugrefit export P.json --format FORMAT [-o PATH]\n\n"
+        "usage: lugrefit export P.json --format FORMAT [-o PATH] [--quiet]\n\n"
         "Writes the parameter set P.json (a fit: lugre or lugre+EFFECTS) in a form a\n"
         "simulator loads as it is. Every code export carries lugrefit's exact zero-order-\n"
         "hold step - the velocity of a step is the displacement increment over the step,\n"
@@ -41,6 +42,7 @@ static void help(void)
         "  json      -o P2.json: the parameter set (lugrefit-params/1).\n"
         "  csv       -o P.csv: name,value,unit.\n"
         "Without -o the output is named after P.json (P.h, P.m, P.fmu, P-opensees/, ...).\n"
+        "--quiet: no line on stderr saying what was written (errors only).\n"
         "The file names NAME (the C prefix, the MATLAB function, the FMU's model\n"
         "identifier) and must end in the format's .h, .m or .fmu; NAME must be a C\n"
         "identifier, and for matlab a MATLAB function name too (a letter first, at most\n"
@@ -81,14 +83,16 @@ int cmd_export(int argc, char **argv)
     lf_export_format f;
     lf_error err = {0};
     lf_device *d;
-    int i, r, rc;
+    int i, r, rc, quiet = 0;
     for (i = 1; i < argc; i++) {
         const char *a = argv[i];
         if (tool_is_help(a)) {
             help();
             return 0;
         }
-        if ((r = tool_flag_value(argc, argv, &i, "--format", &v)) != 0) {
+        if (tool_flag(argv, i, "--quiet")) {
+            quiet = 1;
+        } else if ((r = tool_flag_value(argc, argv, &i, "--format", &v)) != 0) {
             if (r < 0)
                 return LF_EUSAGE;
             fmt = v;
@@ -123,28 +127,31 @@ int cmd_export(int argc, char **argv)
                 outbuf[i] = '_';
         out = outbuf;
     }
-    if (tool_same_file(in, out))
-        return tool_usage_error("export", "the output %s is the input", out);
+    if (!(d = tool_device_read(in, &err)))
+        return tool_fail(&err);
+    /* the output, or for opensees the folder's three files, checked before
+     * anything is written: none may be the input (protected now) */
     if (f == LF_EXPORT_OPENSEES) {
-        /* the folder's three files must not be the input either */
         static const char *const files[] = {"LuGre.cpp", "example.tcl", "BUILD.txt"};
         char path[4200];
-        for (i = 0; i < 3; i++) {
+        struct stat st;
+        for (i = 0, rc = LF_OK; i < 3 && rc == LF_OK && stat(out, &st) == 0; i++) {
             snprintf(path, sizeof path, "%s/%s", out, files[i]);
-            if (tool_same_file(in, path))
-                return tool_usage_error("export", "the output %s is the input", path);
+            rc = tool_output_check(path);
         }
+    } else {
+        rc = tool_output_check(out);
     }
-    if (!(d = lf_device_read(in, tool_registry(), &err))) {
-        /* a refused effect is a usage problem of this command, not bad data */
-        return tool_fail(&err);
+    if (rc != LF_OK) {
+        lf_device_free(d);
+        return rc;
     }
     rc = lf_export(d, f, out, in, &err);
     if (rc != LF_OK)
         tool_fail(&err);
-    else
-        fprintf(stderr, "lugrefit: export: %s (%s) -> %s (%s)\n", in, lf_device_model(d), out,
-                fmt);
+    else if (!quiet)
+        fprintf(stderr, "lugrefit: export: %s (%s) -> %s (%s)\n", tool_esc(in),
+                lf_device_model(d), tool_esc(out), tool_esc(fmt));
     lf_device_free(d);
     return rc;
 }

@@ -12,23 +12,34 @@
 #include <time.h>
 #include <unistd.h>
 
+#include "lugrefit/atomic.h"
+#include "lugrefit/building.h"
+#include "lugrefit/device.h"
 #include "lugrefit/effect.h"
+#include "lugrefit/ground.h"
 #include "lugrefit/units.h"
 
 int tool_fail(const lf_error *err)
 {
-    fprintf(stderr, "lugrefit: %s\n", err->msg[0] ? err->msg : lf_status_string(err->status));
+    /* The library escapes what it quotes from files; this is the last line
+     * of defence for anything else (a file name from the command line):
+     * one line, no terminal control sequences. */
+    char line[4 * sizeof err->msg + 8];
+    lf_text_escape(line, sizeof line, err->msg[0] ? err->msg : lf_status_string(err->status));
+    fprintf(stderr, "lugrefit: %s\n", line);
     return err->status ? err->status : LF_EINTERNAL;
 }
+
 
 int tool_usage_error(const char *cmd, const char *fmt, ...)
 {
     va_list ap;
-    fputs("lugrefit: ", stderr);
+    char msg[2048], line[4 * sizeof msg + 8];
     va_start(ap, fmt);
-    vfprintf(stderr, fmt, ap);
+    vsnprintf(msg, sizeof msg, fmt, ap);
     va_end(ap);
-    fprintf(stderr, " (see 'lugrefit %s --help')\n", cmd);
+    lf_text_escape(line, sizeof line, msg); /* it quotes the command line */
+    fprintf(stderr, "lugrefit: %s (see 'lugrefit %s --help')\n", line, cmd);
     return LF_EUSAGE;
 }
 
@@ -133,6 +144,7 @@ int tool_load_history(const char *path, const tool_data_flags *df, int require_f
     int rc;
 
     *out = NULL;
+    (void)lf_atomic_protect(path, NULL); /* no output of this run may replace it */
     lf_csv_default_options(&opt);
     opt.require_force = require_force;
     if (df->units && (rc = lf_csv_parse_units_flag(df->units, &opt, &units_store, err)) != LF_OK)
@@ -270,10 +282,14 @@ lf_registry *tool_registry(void) { return the_registry; }
 int tool_registry_init(int *argc, char **argv)
 {
     lf_error err = {0};
-    int i, j = 1;
+    int i, j = 1, help = 0;
     the_registry = lf_registry_alloc(&err);
     if (!the_registry)
         return tool_fail(&err);
+    /* --help only prints: no plugin (native code) is loaded for it */
+    for (i = 1; i < *argc; i++)
+        if (tool_is_help(argv[i]))
+            help = 1;
     for (i = 1; i < *argc; i++) {
         const char *path = NULL;
         if (strcmp(argv[i], "--plugin") == 0) {
@@ -286,7 +302,8 @@ int tool_registry_init(int *argc, char **argv)
             path = argv[i] + 9;
         }
         if (path) {
-            if (lf_registry_load_plugin(the_registry, path, &err) != LF_OK)
+            (void)lf_atomic_protect(path, NULL);
+            if (!help && lf_registry_load_plugin(the_registry, path, &err) != LF_OK)
                 return tool_fail(&err);
             continue;
         }
@@ -310,6 +327,7 @@ lf_model *tool_model_alloc(const char *spec, lf_error *err)
 
 lf_paramset *tool_params_read(const char *path, lf_error *err)
 {
+    (void)lf_atomic_protect(path, NULL); /* an input: no output may replace it */
     return lf_paramset_read_with(the_registry, path, err);
 }
 
@@ -335,12 +353,46 @@ lf_paramset *tool_params_for_model(const char *path, const char *model, int quie
     return conv;
 }
 
-int tool_same_file(const char *in, const char *out)
+int tool_same_file(const char *a, const char *b)
 {
-    struct stat a, b;
-    if (!in || !out || stat(in, &a) != 0 || stat(out, &b) != 0)
+    struct stat sa, sb;
+    if (!a || !b || stat(a, &sa) != 0 || stat(b, &sb) != 0)
         return 0;
-    return a.st_dev == b.st_dev && a.st_ino == b.st_ino;
+    return sa.st_dev == sb.st_dev && sa.st_ino == sb.st_ino;
+}
+
+lf_device *tool_device_read(const char *path, lf_error *err)
+{
+    (void)lf_atomic_protect(path, NULL); /* an input: no output may replace it */
+    return lf_device_read(path, the_registry, err);
+}
+
+lf_ground *tool_ground_read(const char *path, lf_error *err)
+{
+    (void)lf_atomic_protect(path, NULL);
+    return lf_ground_read(path, err);
+}
+
+lf_structure *tool_structure_read(const char *path, lf_error *err)
+{
+    (void)lf_atomic_protect(path, NULL);
+    return lf_structure_read(path, err);
+}
+
+int tool_output_check(const char *path)
+{
+    lf_error err = {0};
+    if (!path || lf_atomic_check(path, &err) == LF_OK)
+        return LF_OK;
+    return tool_fail(&err);
+}
+
+const char *tool_esc(const char *s)
+{
+    static char buf[4][4 * 4096 + 8];
+    static unsigned k;
+    char *b = buf[k++ % 4];
+    return lf_text_escape(b, sizeof buf[0], s);
 }
 
 #ifndef LUGREFIT_SRC_DATADIR

@@ -1,9 +1,12 @@
 /* lugrefit — the command-line program: git-style subcommand dispatch. */
+#include <errno.h>
 #include <malloc.h>
+#include <signal.h>
 #include <stdio.h>
 #include <string.h>
 
 #include "common.h"
+#include "lugrefit/atomic.h"
 #include "lugrefit/status.h"
 
 typedef struct {
@@ -46,7 +49,53 @@ static void usage(FILE *fp)
                 "70 internal/solver failure, 73 output cannot be created.\n");
 }
 
+/* A command's output is only delivered once stdout has taken it: a full
+ * disk or a closed device behind stdout is an output that could not be
+ * created (73), not a success. */
+static int finish_stdout(int rc)
+{
+    if (fflush(stdout) != 0 || ferror(stdout)) {
+        fprintf(stderr, "lugrefit: cannot write to standard output: %s\n", strerror(errno));
+        return rc != 0 ? rc : LF_ECANTCREAT;
+    }
+    return rc;
+}
+
+/* An interrupted run removes its temporary output files, then dies of the
+ * same signal (so the caller sees how it ended). */
+static void on_fatal_signal(int sig)
+{
+    lf_atomic_cleanup_signal();
+    signal(sig, SIG_DFL);
+    raise(sig);
+}
+
+static void catch_fatal_signals(void)
+{
+    static const int sigs[] = {SIGINT, SIGTERM, SIGHUP, SIGQUIT, SIGPIPE, SIGXFSZ, SIGALRM};
+    struct sigaction sa;
+    size_t k;
+    memset(&sa, 0, sizeof sa);
+    sa.sa_handler = on_fatal_signal;
+    sigemptyset(&sa.sa_mask);
+    for (k = 0; k < sizeof sigs / sizeof *sigs; k++) {
+        struct sigaction old;
+        /* a signal ignored by the caller (nohup, a pipeline) stays ignored */
+        if (sigaction(sigs[k], NULL, &old) == 0 && old.sa_handler == SIG_IGN)
+            continue;
+        sigaction(sigs[k], &sa, NULL);
+    }
+}
+
+static int run(int argc, char **argv);
+
 int main(int argc, char **argv)
+{
+    catch_fatal_signals();
+    return finish_stdout(run(argc, argv));
+}
+
+static int run(int argc, char **argv)
 {
     size_t i;
     /* Fits allocate and free buffers of a few MB per solver iteration; kept
@@ -81,7 +130,10 @@ int main(int argc, char **argv)
             tool_registry_free();
             return rc;
         }
-    fprintf(stderr, "lugrefit: unknown command '%s' (run 'lugrefit --help' for the list)\n",
-            argv[1]);
+    {
+        char name[256];
+        fprintf(stderr, "lugrefit: unknown command '%s' (run 'lugrefit --help' for the list)\n",
+                lf_text_escape(name, sizeof name, argv[1]));
+    }
     return LF_EUSAGE;
 }

@@ -24,8 +24,8 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <sys/stat.h>
 
+#include "io/input.h"
 #include "io/sha256.h"
 
 #if defined(__GNUC__)
@@ -119,28 +119,12 @@ static int role_of(span name)
     return -1;
 }
 
-/* Copies at most ~48 characters of s into buf for a message, replacing
- * control characters by '?' and marking a cut with "...". */
+/* Copies about 48 characters of s into buf for a message, escaped
+ * (lf_text_escape: control characters, bytes that are not UTF-8) and
+ * marked "..." where cut. */
 static const char *snippet(char *buf, size_t size, const char *s, size_t n)
 {
-    size_t i, out = 0, limit = size - 4;
-    if (limit > 48)
-        limit = 48;
-    for (i = 0; i < n && out < limit; i++) {
-        unsigned char c = (unsigned char)s[i];
-        buf[out++] = (c < 0x20 || c == 0x7f) ? '?' : (char)c;
-    }
-    if (i < n) {
-        /* do not cut a UTF-8 sequence in half */
-        while (out > 0 && ((unsigned char)buf[out - 1] & 0xc0) == 0x80)
-            out--;
-        if (out > 0 && ((unsigned char)buf[out - 1] & 0xc0) == 0xc0)
-            out--;
-        memcpy(buf + out, "...", 3);
-        out += 3;
-    }
-    buf[out] = '\0';
-    return buf;
+    return lf_text_escape_n(buf, size < 56 ? size : 56, s, n);
 }
 
 /* 0 if s[0..n) is UTF-8 text without control characters other than tab;
@@ -409,6 +393,16 @@ static void split_header(const char *text, span *name, span *unit)
         }
 }
 
+/* Ends buf with "..." at pos or just before, never inside a UTF-8
+ * character; returns the new length. */
+static size_t cut_with_dots(char *buf, size_t pos)
+{
+    while (pos > 0 && ((unsigned char)buf[pos] & 0xc0) == 0x80)
+        pos--;
+    memcpy(buf + pos, "...", 4);
+    return pos + 3;
+}
+
 static void list_header(const reader *r, char *buf, size_t size)
 {
     size_t k, len = 0;
@@ -419,7 +413,7 @@ static void list_header(const reader *r, char *buf, size_t size)
                          col_name(r, k, one, sizeof one));
         if (w < 0 || (size_t)w >= size - len) {
             if (size > 4)
-                strcpy(buf + size - 4, "...");
+                cut_with_dots(buf, size - 4);
             return;
         }
         len += (size_t)w;
@@ -546,8 +540,17 @@ static void parse_cell(reader *r, size_t k, span v)
     errno = 0;
     x = strtod(num, &end);
     if (end == num || end != num + v.n) {
-        fail_field(r, k, LF_EDATA, "cannot read '%s' as a number in column '%s'",
-                   snippet(cell, sizeof cell, v.p, v.n), col_name(r, k, name, sizeof name));
+        /* a row written with another separator than the header's */
+        const char *other = r->delim != ';' && memchr(v.p, ';', v.n)     ? "';'"
+                            : r->delim != '\t' && memchr(v.p, '\t', v.n) ? "a tab"
+                            : r->delim != ',' && r->delim != ';' && memchr(v.p, ',', v.n)
+                                ? "','"
+                                : NULL;
+        fail_field(r, k, LF_EDATA, "cannot read '%s' as a number in column '%s'%s%s%s%s",
+                   snippet(cell, sizeof cell, v.p, v.n), col_name(r, k, name, sizeof name),
+                   other ? " (this row seems to be separated by " : "", other ? other : "",
+                   other ? ", the header by " : "",
+                   other ? (r->delim == ',' ? "',')" : r->delim == ';' ? "';')" : "a tab)") : "");
         return;
     }
     if (isnan(x)) {
@@ -564,6 +567,12 @@ static void parse_cell(reader *r, size_t k, span v)
         return;
     }
     r->row[c->role] = x * c->factor;
+    if (!isfinite(r->row[c->role])) {
+        fail_field(r, k, LF_EDATA, "'%s' in column '%s' overflows a double when converted to %s",
+                   snippet(cell, sizeof cell, v.p, v.n), col_name(r, k, name, sizeof name),
+                   roles[c->role].si);
+        return;
+    }
     if (c->role == R_TIME) {
         r->row_time_raw = x;
         snippet(r->row_time_text, sizeof r->row_time_text, v.p, v.n);
@@ -720,9 +729,11 @@ static void feed_line(reader *r)
         }
         r->rec_open = 1;
         r->rec_line = r->lineno;
-        r->rec_bytes = 0;
+        r->rec_bytes = r->len; /* at most max_line (line_append) */
+    } else {
+        /* a quoted field goes on over this line: the line end counts */
+        r->rec_bytes += r->len + 1;
     }
-    r->rec_bytes += r->len + 1;
     if (r->rec_bytes > r->max_line) {
         fail_at(r, r->rec_line, 0, LF_EDATA,
                 "a quoted field that starts on this line is not closed within %zu bytes",
@@ -784,8 +795,7 @@ static void note_add(char *buf, size_t size, size_t *len, const char *fmt, ...)
     if (w < 0)
         return;
     if ((size_t)w >= size - *len) {
-        *len = size - 1;
-        memcpy(buf + size - 4, "...", 4);
+        *len = cut_with_dots(buf, size - 4);
         return;
     }
     *len += (size_t)w;
@@ -886,7 +896,7 @@ lf_history *lf_csv_read(const char *path, const lf_csv_options *opt, lf_error *e
     lf_history *h = NULL;
     lf_sha256_ctx sha;
     char hex[65];
-    struct stat st;
+    const char *why;
     size_t got, total = 0;
     int pending_cr = 0, at_start = 1, bom = 0, role;
 
@@ -910,13 +920,9 @@ lf_history *lf_csv_read(const char *path, const lf_csv_options *opt, lf_error *e
         r.role_col[role] = NONE;
     lf_sha256_init(&sha);
 
-    fp = fopen(path, "rb");
+    fp = lf_io_open_input(path, &why);
     if (!fp) {
-        fail_at(&r, 0, 0, LF_ENOINPUT, "cannot open: %s", strerror(errno));
-        goto fail;
-    }
-    if (fstat(fileno(fp), &st) == 0 && S_ISDIR(st.st_mode)) {
-        fail_at(&r, 0, 0, LF_ENOINPUT, "is a directory, not a CSV file");
+        fail_at(&r, 0, 0, LF_ENOINPUT, "cannot open: %s", why);
         goto fail;
     }
     if (csv_init(&r.parser, CSV_APPEND_NULL) != 0) {
@@ -1049,7 +1055,7 @@ int lf_csv_parse_units_flag(const char *spec, lf_csv_options *opt, char **storag
     strcpy(copy, spec);
     tmp = *opt;
     for (item = copy; item; item = next) {
-        char *eq, *key, *val, known[128];
+        char *eq, *key, *val, known[128], ek[160], ev[160];
         span ks, vs;
         int role;
         lf_dimension dim;
@@ -1061,8 +1067,8 @@ int lf_csv_parse_units_flag(const char *spec, lf_csv_options *opt, char **storag
             continue; /* tolerate "a=b,,c=d" and a trailing comma */
         eq = strchr(item, '=');
         if (!eq) {
-            status = lf_error_set(err, LF_EUSAGE, "--units: '%s' is not COLUMN=UNIT (%s)", item,
-                                  usage);
+            status = lf_error_set(err, LF_EUSAGE, "--units: '%s' is not COLUMN=UNIT (%s)",
+                                  lf_text_escape(ek, sizeof ek, item), usage);
             goto fail;
         }
         *eq = '\0';
@@ -1072,6 +1078,9 @@ int lf_csv_parse_units_flag(const char *spec, lf_csv_options *opt, char **storag
         key[ks.n] = '\0';
         val = (char *)vs.p;
         val[vs.n] = '\0';
+        /* as they may be echoed: escaped */
+        key = lf_text_escape(ek, sizeof ek, key);
+        lf_text_escape(ev, sizeof ev, val);
         role = role_of(ks);
         if (role < 0) {
             status = lf_error_set(err, LF_EUSAGE,
@@ -1093,14 +1102,14 @@ int lf_csv_parse_units_flag(const char *spec, lf_csv_options *opt, char **storag
         }
         if (lf_unit_lookup(val, &dim, NULL) != 0) {
             status = lf_error_set(err, LF_EUSAGE,
-                                  "--units %s=%s: unknown unit '%s' (%s units: %s)", key, val,
-                                  val, lf_dimension_name(roles[role].dim), known);
+                                  "--units %s=%s: unknown unit '%s' (%s units: %s)", key, ev,
+                                  ev, lf_dimension_name(roles[role].dim), known);
             goto fail;
         }
         if (dim != roles[role].dim) {
             status = lf_error_set(err, LF_EUSAGE,
                                   "--units %s=%s: '%s' is a %s unit, not a %s unit (%s)", key,
-                                  val, val, lf_dimension_name(dim),
+                                  ev, ev, lf_dimension_name(dim),
                                   lf_dimension_name(roles[role].dim), known);
             goto fail;
         }

@@ -39,8 +39,13 @@ int lf_replay_jacobian_opt(const lf_model *m, const double *p, const lf_history 
         lf_kernel_s_jacobian(p, h->t, h->v, h->u, h->n, m->np, &rm.bt, force, dF);
     else
         lf_kernel_jacobian(p, h->t, h->v, h->n, m->np, force, dF);
-    if (!isfinite(force[h->n - 1]))
-        return lf_error_set(err, LF_EINTERNAL, "the replay produced a non-finite force");
+    {
+        size_t i;
+        for (i = 0; i < h->n; i++) /* every sample (issue 13) */
+            if (!isfinite(force[i]))
+                return lf_error_set(err, LF_EINTERNAL,
+                                    "the replay produced a non-finite force at sample %zu", i + 1);
+    }
     return LF_OK;
 }
 

@@ -159,7 +159,7 @@ check_eval "--seed -1: 64 (no wrap-around)" '[ $(code "$BIN" building --seed -1)
 check_eval "--study thesis with --control or --storeys: 64 (the study runs its own)" \
   '[ $(code "$BIN" building --study thesis --control clipped) = 64 ] && [ $(code "$BIN" building --study thesis --storeys 1,2) = 64 ]'
 cp rec.csv same.csv
-check_eval "an output that is an input: 64" '[ $(code "$BIN" building --ground same.csv -o same.csv) = 64 ]'
+check_eval "an output that is an input: 73" '[ $(code "$BIN" building --ground same.csv -o same.csv) = 73 ] && grep -q "is an input of this command" err.txt'
 check_eval "... the input is untouched" 'cmp -s rec.csv same.csv'
 check_eval "--help teaches the controls" '"$BIN" building --help | grep -q "sliding"'
 finish
