@@ -510,7 +510,7 @@ int lf_truth_continuous(const lf_model *m, const double *p, const lf_stroke_fn *
     size_t i;
     int rc;
     if (!m || !p || !fn || !t || !force || n < 2)
-        return lf_error_set(err, LF_EINTERNAL, "lf_truth_continuous: unusable arguments");
+        return lf_error_set(err, LF_EINTERNAL, "the continuous-stroke truth: unusable arguments");
     if (!(rtol > 0.0))
         rtol = 1e-10;
     for (i = 1; i < n; i++)
