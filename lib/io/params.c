@@ -68,7 +68,6 @@ void lf_paramset_free(lf_paramset *ps)
     size_t i;
     if (!ps)
         return;
-    lf_model_free(ps->model);
     free(ps->value);
     free(ps->stderr_);
     free(ps->ci_lo);
@@ -81,6 +80,7 @@ void lf_paramset_free(lf_paramset *ps)
         for (i = 0; i < ps->model->np; i++)
             free(ps->between_note[i]);
     free(ps->between_note);
+    lf_model_free(ps->model); /* last: the notes are counted by its np */
     for (i = 0; i < ps->ndata; i++)
         free(ps->data[i].path);
     free(ps->data);
