@@ -66,7 +66,11 @@ typedef struct lf_fit_options {
     /* Bounds [SI] per parameter; NaN = the default (from the data). */
     double lo[LF_MODEL_MAX_PARAMS], hi[LF_MODEL_MAX_PARAMS];
     int max_iterations;   /* local stage, default 1000 (a test that never slides past
-                             the Stribeck range leaves Fc and vs in a long valley) */
+                             the Stribeck range leaves Fc and vs in a long valley);
+                             the local stage has also converged once ten accepted
+                             steps lower the SSR by less than 0.01 residual
+                             variances (the rest could move the estimate by about
+                             0.1 standard error) */
     int starts;           /* distinct grid points refined, default 3 (the first to
                              convergence, the others 8 iterations in the linear
                              between-sample model, continued in the histories' own
