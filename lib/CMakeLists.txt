@@ -2,6 +2,17 @@ file(GLOB_RECURSE LF_LIB_SOURCES CONFIGURE_DEPENDS
      ${CMAKE_CURRENT_SOURCE_DIR}/*/*.c ${CMAKE_CURRENT_SOURCE_DIR}/*/*.cc)
 list(FILTER LF_LIB_SOURCES EXCLUDE REGEX "/include/")
 list(FILTER LF_LIB_SOURCES EXCLUDE REGEX "/device/export/") # templates, embedded below
+# The modules' sources (core/module.h): not part of the library itself.
+list(FILTER LF_LIB_SOURCES EXCLUDE REGEX "/(fit/ceres\\.cc|fit/nlopt\\.c|[a-z]+/[a-z]+_module\\.c)$")
+
+# Linking: -z defs (every symbol the library uses is resolved at its link,
+# so nothing is left to fail at run time), --as-needed (no DT_NEEDED on a
+# library none of whose symbols it uses), -O1 (the linker optimises the
+# dynamic symbol hash tables).
+set(LF_LINK_OPTIONS -Wl,-z,defs -Wl,--as-needed -Wl,-O1)
+if(LUGREFIT_SANITIZE)
+  set(LF_LINK_OPTIONS -Wl,--as-needed -Wl,-O1) # the sanitizer runtimes resolve at run time
+endif()
 
 add_library(lugrefit SHARED ${LF_LIB_SOURCES})
 set_target_properties(lugrefit PROPERTIES
@@ -13,18 +24,53 @@ target_include_directories(lugrefit PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_include_directories(lugrefit PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+# PLplot's and LAPACKE's headers only: their code is in the modules below.
+target_include_directories(lugrefit SYSTEM PRIVATE
+  $<TARGET_PROPERTY:PkgConfig::PLPLOT,INTERFACE_INCLUDE_DIRECTORIES>
+  $<TARGET_PROPERTY:PkgConfig::LAPACKE,INTERFACE_INCLUDE_DIRECTORIES>)
 target_link_libraries(lugrefit PRIVATE
   $<BUILD_INTERFACE:lugrefit_warnings>
   $<BUILD_INTERFACE:lugrefit_libcsv>
-  PkgConfig::GSL PkgConfig::JANSSON PkgConfig::NLOPT PkgConfig::PLPLOT
-  OpenMP::OpenMP_C Ceres::ceres PkgConfig::LAPACKE)
+  PkgConfig::GSL PkgConfig::JANSSON OpenMP::OpenMP_C Threads::Threads)
 target_link_libraries(lugrefit PUBLIC ${LIBM} ${CMAKE_DL_LIBS})
+target_link_options(lugrefit PRIVATE ${LF_LINK_OPTIONS})
 
 install(TARGETS lugrefit EXPORT lugrefitTargets
         LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
         ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
         RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(DIRECTORY include/lugrefit DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+
+# ---- The modules (core/module.h): the heavy dependencies, each loaded by
+# the library on first use from lugrefit/ beside the library's own file
+# (the build tree's lib/lugrefit/, the install's LIBDIR/lugrefit/).  Hidden
+# visibility, and static archives' symbols kept local (Ceres is libceres.a):
+# a module exports its lf_module_table alone, so its calls bind inside it
+# with no symbol look-ups at load.
+add_custom_target(lugrefit_modules)
+file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/module.map "{ global: lf_module_table; local: *; };\n")
+function(lf_module name)
+  cmake_parse_arguments(M "" "" "SOURCES;LIBS" ${ARGN})
+  set(t lugrefit_mod_${name})
+  add_library(${t} MODULE ${M_SOURCES})
+  set_target_properties(${t} PROPERTIES PREFIX "" OUTPUT_NAME lugrefit-${name}
+    C_VISIBILITY_PRESET hidden CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON
+    LIBRARY_OUTPUT_DIRECTORY ${CMAKE_LIBRARY_OUTPUT_DIRECTORY}/lugrefit
+    INSTALL_RPATH "$ORIGIN/.." LINK_DEPENDS ${CMAKE_CURRENT_BINARY_DIR}/module.map)
+  target_compile_definitions(${t} PRIVATE LUGREFIT_VERSION="${PROJECT_VERSION}"
+                             _POSIX_C_SOURCE=200809L)
+  target_include_directories(${t} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}
+                             ${CMAKE_CURRENT_SOURCE_DIR}/include)
+  target_link_libraries(${t} PRIVATE lugrefit_warnings ${M_LIBS})
+  target_link_options(${t} PRIVATE ${LF_LINK_OPTIONS} -Wl,--exclude-libs,ALL
+                      -Wl,--version-script=${CMAKE_CURRENT_BINARY_DIR}/module.map)
+  add_dependencies(lugrefit_modules ${t})
+  install(TARGETS ${t} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}/lugrefit)
+endfunction()
+lf_module(ceres SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/fit/ceres.cc LIBS lugrefit Ceres::ceres)
+lf_module(nlopt SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/fit/nlopt.c LIBS lugrefit PkgConfig::NLOPT ${LIBM})
+lf_module(plplot SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/report/plplot_module.c LIBS PkgConfig::PLPLOT)
+lf_module(lapack SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/building/lapack_module.c LIBS PkgConfig::LAPACKE)
 
 # The replay kernel is the hot loop: let the compiler vectorise its
 # preparation pass (it is written branch-free for that).

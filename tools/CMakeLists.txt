@@ -6,6 +6,7 @@ target_compile_definitions(lugrefit_cli PRIVATE _POSIX_C_SOURCE=200809L _DEFAULT
   LUGREFIT_SRC_DATADIR="${PROJECT_SOURCE_DIR}/datasets"
   LUGREFIT_INSTALL_DATADIR="${CMAKE_INSTALL_FULL_DATADIR}/lugrefit/datasets")
 target_link_libraries(lugrefit_cli PRIVATE lugrefit lugrefit_warnings m)
+add_dependencies(lugrefit_cli lugrefit_modules) # loaded by the library on first use
 install(TARGETS lugrefit_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(DIRECTORY ${PROJECT_SOURCE_DIR}/datasets/ DESTINATION ${CMAKE_INSTALL_DATADIR}/lugrefit/datasets
         FILES_MATCHING PATTERN "*.csv" PATTERN "*.json" PATTERN "*.md")

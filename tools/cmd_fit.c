@@ -7,6 +7,7 @@
 #include "common.h"
 #include "lugrefit/atomic.h"
 #include "lugrefit/fit.h"
+#include "lugrefit/modules.h"
 #include "lugrefit/params.h"
 #include "lugrefit/replay.h"
 #include "lugrefit/report.h"
@@ -312,6 +313,15 @@ int cmd_fit(int argc, char **argv)
     }
     if (!nfiles)
         return tool_usage_error("fit", "no data file given");
+    /* what the fit will need loads while the data are read (modules.h) */
+    if (!opt.method || strncmp(opt.method, "nlopt:", 6) != 0) {
+        if (!opt.method || strcmp(opt.method, "grid") != 0)
+            lf_module_prefetch("ceres");
+    } else {
+        lf_module_prefetch("nlopt");
+    }
+    if (plots)
+        lf_module_prefetch("plplot");
     if (!(m = tool_model_alloc(model, &err))) {
         rc = tool_fail(&err);
         goto done;

@@ -6,6 +6,7 @@
 
 #include "common.h"
 #include "lugrefit/atomic.h"
+#include "lugrefit/modules.h"
 #include "lugrefit/params.h"
 #include "lugrefit/replay.h"
 #include "lugrefit/report.h"
@@ -106,6 +107,8 @@ int cmd_replay(int argc, char **argv)
         return tool_usage_error("replay", "no data file given");
     if (!params)
         return tool_usage_error("replay", "--params P.json is required");
+    if (plot) /* loads while the data are read (modules.h) */
+        lf_module_prefetch("plplot");
 
     ps = tool_params_for_model(params, model, df.quiet, &err);
     if (!ps)

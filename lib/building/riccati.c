@@ -1,10 +1,10 @@
 /* lugrefit — the continuous algebraic Riccati equation by the ordered
  * Schur form of the Hamiltonian (Laub 1979), and the LQR weights. */
-#include <lapacke.h>
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
 
+#include "building/lapack.h"
 #include "building/priv.h"
 #include "lugrefit/building.h"
 
@@ -57,6 +57,8 @@ int lf_care_solve(size_t n, size_t m, const double *A, const double *B, const do
     int rc = LF_OK;
     if (!A || !B || !Q || !R || !P || n == 0 || m == 0)
         return lf_error_set(err, LF_EINTERNAL, "lf_care_solve: bad arguments");
+    if ((rc = lfb_lapack_load(err)) != LF_OK)
+        return rc;
     H = malloc(N * N * sizeof *H);
     U = malloc(N * N * sizeof *U);
     wr = malloc(N * sizeof *wr);

@@ -1,12 +1,12 @@
 /* lugrefit — the structure: the thesis's building, shear buildings, the
  * structure file, checks and modes (building.h). */
 #include <jansson.h>
-#include <lapacke.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
+#include "building/lapack.h"
 #include "building/priv.h"
 #include "lugrefit/building.h"
 
@@ -168,6 +168,8 @@ int lf_structure_modes(const lf_structure *s, lf_modes **out, lf_error *err)
         return lf_error_set(err, LF_EINTERNAL, "lf_structure_modes: NULL out");
     *out = NULL;
     if ((rc = lf_structure_check(s, err)) != LF_OK)
+        return rc;
+    if ((rc = lfb_lapack_load(err)) != LF_OK)
         return rc;
     n = s->n;
     m = calloc(1, sizeof *m);

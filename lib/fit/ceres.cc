@@ -2,8 +2,10 @@
 // (fit/lsq.h): Levenberg–Marquardt, trust region, dense QR, analytic
 // Jacobian from the C callback.
 //
-// This is the only C++ file of the library.  It has a C face
-// (lf_lsq_ceres) and lets no exception escape it.
+// This is the only C++ file of the library.  It is built as a module of its
+// own, lugrefit-ceres.so (core/module.h), so that only what fits loads
+// Ceres and its dependencies; its C face is the table lf_module_table at the
+// end (fit/lsq.c's lf_lsq_ceres calls through it).  No exception escapes it.
 //
 // Quiet operation.  Ceres logs through glog, and glog writes to stderr
 // (preceded by "WARNING: Logging before InitGoogleLogging() is written to
@@ -367,8 +369,8 @@ int solve(const lf_lsq_problem* pb, const lf_lsq_options* opt, double* u,
 
 }  // namespace
 
-extern "C" int lf_lsq_ceres(const lf_lsq_problem* pb, const lf_lsq_options* opt, double* u,
-                            lf_lsq_summary* summary, lf_error* err) {
+static int lsq_ceres(const lf_lsq_problem* pb, const lf_lsq_options* opt, double* u,
+                     lf_lsq_summary* summary, lf_error* err) {
   lf_lsq_summary local;
   if (!summary)
     summary = &local;
@@ -387,3 +389,7 @@ extern "C" int lf_lsq_ceres(const lf_lsq_problem* pb, const lf_lsq_options* opt,
     return lf_error_set(err, LF_EINTERNAL, "lf_lsq_ceres: unknown C++ exception");
   }
 }
+
+// The module's one exported object (core/module.h).
+extern "C" LF_MODULE_EXPORT const lf_lsq_ceres_module lf_module_table = {
+    LF_MODULE_HEAD("ceres", lf_lsq_ceres_module), lsq_ceres};

@@ -17,6 +17,7 @@
 #endif
 
 #include "fit/lsq.h"
+#include "lugrefit/modules.h"
 #include "lugrefit/replay.h"
 
 static const lf_fitter_type grid_type = {"grid", "log grid over sigma0 x vs x Fs/Fc with "
@@ -818,6 +819,10 @@ int lf_fit(const lf_model *m, const lf_history *const *h, size_t nh, const lf_fi
                             "(e.g. nlopt:LN_BOBYQA, nlopt:GN_CRS2_LM)",
                             method);
     }
+    /* the local solver's module (lugrefit/modules.h) loads while the grid
+     * runs; a missing one is reported before the local stage */
+    if (local)
+        lf_module_prefetch(local == 1 ? "ceres" : "nlopt");
     if ((rc = summarise(h, nh, &ds, err)) != LF_OK)
         return rc;
     if ((rc = setup(&c, m, h, nh, &opt, &ds, lo, hi, err)) != LF_OK)
@@ -862,6 +867,10 @@ int lf_fit(const lf_model *m, const lf_history *const *h, size_t nh, const lf_fi
         if ((rc = run_grid(&c, &ds, &opt, &grid, &ngrid, err)) != LF_OK)
             goto fail;
         res->grid_points = ngrid;
+    }
+    if (local && (rc = lf_module_check(local == 1 ? "ceres" : "nlopt", err)) != LF_OK) {
+        lf_error_prefix(err, "the fit's local solver");
+        goto fail;
     }
     if (!local) {
         memcpy(th, grid[0].th, m->np * sizeof(double));

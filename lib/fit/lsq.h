@@ -12,6 +12,7 @@
 
 #include <stddef.h>
 
+#include "core/module.h"
 #include "lugrefit/status.h"
 
 #ifdef __cplusplus
@@ -58,7 +59,8 @@ typedef struct lf_lsq_summary {
 /* Levenberg–Marquardt (Ceres, trust region, dense QR, analytic Jacobian
  * from eval).  u: in = start (inside the bounds), out = solution.
  * Returns LF_OK when the solver ran (check summary->converged), LF_EINTERNAL
- * if it could not run or eval reported a fatal error; never prints. */
+ * if it could not run, eval reported a fatal error or the module
+ * lugrefit-ceres.so is missing (below); never prints. */
 int lf_lsq_ceres(const lf_lsq_problem *pb, const lf_lsq_options *opt, double *u,
                  lf_lsq_summary *summary, lf_error *err);
 
@@ -70,6 +72,24 @@ int lf_lsq_ceres(const lf_lsq_problem *pb, const lf_lsq_options *opt, double *u,
  * few valid ones. */
 int lf_lsq_nlopt(const lf_lsq_problem *pb, const char *algorithm, const lf_lsq_options *opt,
                  double *u, lf_lsq_summary *summary, lf_error *err);
+
+/* The modules behind the two backends (core/module.h): lugrefit-ceres.so
+ * (fit/ceres.cc) and lugrefit-nlopt.so (fit/nlopt.c).  lf_lsq_ceres and
+ * lf_lsq_nlopt load them on their first call and call solve, which has the
+ * contract of the function it stands behind.  When the module cannot be
+ * loaded those return LF_EINTERNAL with the loader's message, and a cleared
+ * summary. */
+typedef struct lf_lsq_ceres_module {
+    lf_module_head head;
+    int (*solve)(const lf_lsq_problem *pb, const lf_lsq_options *opt, double *u,
+                 lf_lsq_summary *summary, lf_error *err);
+} lf_lsq_ceres_module;
+
+typedef struct lf_lsq_nlopt_module {
+    lf_module_head head;
+    int (*solve)(const lf_lsq_problem *pb, const char *algorithm, const lf_lsq_options *opt,
+                 double *u, lf_lsq_summary *summary, lf_error *err);
+} lf_lsq_nlopt_module;
 
 #ifdef __cplusplus
 }

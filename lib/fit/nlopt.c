@@ -1,5 +1,7 @@
 /* lugrefit — the NLopt backend of the bounded least-squares problem
  * (fit/lsq.h): any NLopt algorithm by name on f(u) = Σ r², gradient 2·Jᵀr.
+ * Built as the module lugrefit-nlopt.so (core/module.h): its face is the
+ * table lf_module_table at the end, called by fit/lsq.c's lf_lsq_nlopt.
  *
  * Choices made here (the header leaves them open):
  *  - Names: case-insensitive, with or without the "NLOPT_" prefix, looked up
@@ -277,8 +279,8 @@ static nlopt_result nl_set_stopping(nlopt_opt o, const lf_lsq_options *opt)
     return res;
 }
 
-int lf_lsq_nlopt(const lf_lsq_problem *pb, const char *algorithm, const lf_lsq_options *opt,
-                 double *u, lf_lsq_summary *summary, lf_error *err)
+static int lsq_nlopt(const lf_lsq_problem *pb, const char *algorithm, const lf_lsq_options *opt,
+                     double *u, lf_lsq_summary *summary, lf_error *err)
 {
     lf_lsq_summary local_summary;
     nl_state st;
@@ -449,3 +451,7 @@ fail:
     free(st.r);
     return status;
 }
+
+/* The module's one exported object (core/module.h). */
+LF_MODULE_EXPORT const lf_lsq_nlopt_module lf_module_table = {
+    LF_MODULE_HEAD("nlopt", lf_lsq_nlopt_module), lsq_nlopt};

@@ -1,7 +1,7 @@
 /* lugrefit — the figures of `lugrefit building --plots DIR`: time
  * histories of the building, the devices and the energy (building.h). */
 #include <math.h>
-#include <plplot.h>
+#include "report/pl.h"
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>

@@ -12,7 +12,7 @@
 #include <string.h>
 #include <sys/stat.h>
 
-#include <plplot/plplot.h>
+#include "report/pl.h"
 
 #include "lugrefit/diagnose.h"
 

@@ -17,7 +17,7 @@
 #include <time.h>
 #include <unistd.h>
 
-#include <plplot/plplot.h>
+#include "report/pl.h"
 
 #include "lugrefit/atomic.h"
 #include "lugrefit/fit.h"

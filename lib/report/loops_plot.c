@@ -1,7 +1,7 @@
 /* lugrefit — the figure of `lugrefit loops`: force–displacement and
  * force–velocity loops side by side (the thesis's Figures 35–36). */
 #include <math.h>
-#include <plplot.h>
+#include "report/pl.h"
 #include <stdio.h>
 #include <string.h>
 

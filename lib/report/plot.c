@@ -14,7 +14,7 @@
 #include <string.h>
 #include <unistd.h>
 
-#include <plplot/plplot.h>
+#include "report/pl.h"
 
 #include "lugrefit/atomic.h"
 
@@ -137,6 +137,10 @@ static int plot_begin(plot_ctx *pc, const char *path, int w, int h, lf_error *er
     memset(pc, 0, sizeof *pc);
     if (!path || !*path)
         return lf_error_set(err, LF_ECANTCREAT, "no output path for the figure");
+    if (rp_plplot_load(err) != LF_OK) {
+        lf_error_prefix(err, path);
+        return LF_EINTERNAL;
+    }
     if (!have_pngcairo())
         return lf_error_set(err, LF_EINTERNAL,
                             "%s: PLplot has no 'pngcairo' device (install the PLplot cairo "

@@ -120,7 +120,10 @@ void lf_modes_free(lf_modes *m);
  * symmetric, R m×m symmetric positive definite; P n×n (caller-owned).
  * *rel_residual (may be NULL) = ‖residual‖_F / (‖Q‖_F + ‖AᵀP + PA‖_F +
  * ‖P B R⁻¹ Bᵀ P‖_F).  LF_EINTERNAL when the Hamiltonian has eigenvalues on
- * the imaginary axis or U11 is singular (no stabilising solution). */
+ * the imaginary axis or U11 is singular (no stabilising solution).
+ * LAPACK is loaded with the first call of this or lf_structure_modes (the
+ * module lugrefit-lapack.so, lugrefit/modules.h); both return LF_EINTERNAL,
+ * naming the module, when it cannot be loaded. */
 int lf_care_solve(size_t n, size_t m, const double *A, const double *B, const double *Q,
                   const double *R, double *P, double *rel_residual, lf_error *err);
 

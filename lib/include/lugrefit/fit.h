@@ -92,8 +92,11 @@ typedef struct lf_fit_result {
  * share one parameter set).  On success *out is a new result (free with
  * lf_fit_result_free).  Errors: LF_EUSAGE (bad method or options),
  * LF_EDATA (unusable data), LF_EINTERNAL (the solver failed, did not
- * converge, or produced NaN — the message says why).  A result that ends
- * on a bound is returned with LF_OK and says so in warnings/at_bound. */
+ * converge, or produced NaN — the message says why — or its module,
+ * lugrefit-ceres.so or lugrefit-nlopt.so, cannot be loaded: see
+ * lugrefit/modules.h; lf_fit starts loading it in the background before the
+ * grid stage).  A result that ends on a bound is returned with LF_OK and
+ * says so in warnings/at_bound. */
 int lf_fit(const lf_model *m, const lf_history *const *h, size_t nh, const lf_fit_options *opt,
            lf_fit_result **out, lf_error *err);
 

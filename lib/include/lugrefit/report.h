@@ -109,7 +109,11 @@ int lf_report_surface_json(FILE *fp, const lf_scan_result *r, lf_error *err);
 
 /* ------------------------------------------------------------- figures */
 
-/* Options for the PNG figures (PLplot, cairo "pngcairo" device). */
+/* Options for the PNG figures (PLplot, cairo "pngcairo" device).  PLplot is
+ * loaded with the first figure (the module lugrefit-plplot.so,
+ * lugrefit/modules.h): every figure function of the library returns
+ * LF_EINTERNAL, naming the module, when it cannot be loaded, and writes
+ * nothing. */
 typedef struct lf_plot_options {
     int width, height;     /* pixels (0 = default: 1000 x 760 for a
                               surface, 1400 x 820 for a replay) */
