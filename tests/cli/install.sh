@@ -17,6 +17,26 @@ check_eval "headers installed" '[ -f prefix/include/lugrefit/replay.h ] && [ -f 
 check_eval "CMake package installed" 'ls prefix/lib*/cmake/lugrefit/lugrefitConfig.cmake >/dev/null 2>&1 || ls prefix/lib/*/cmake/lugrefit/lugrefitConfig.cmake >/dev/null 2>&1'
 check_eval "datasets installed" 'ls prefix/share/lugrefit/datasets/friction-13kip.csv >/dev/null'
 
+# the modules (lugrefit/modules.h): installed beside the library, and the
+# installed program loads its own, not the build tree's
+LIBD=$(dirname "$(ls prefix/lib*/liblugrefit.so.0 prefix/lib/*/liblugrefit.so.0 2>/dev/null | head -1)")
+check_eval "modules installed in LIBDIR/lugrefit ($LIBD)" \
+  'for m in ceres nlopt plplot lapack; do [ -f "$LIBD/lugrefit/lugrefit-$m.so" ] || exit 1; done'
+D=prefix/share/lugrefit/datasets/friction-13kip.csv
+LD_DEBUG=files prefix/bin/lugrefit fit "$D" --plots figs --quiet > fit.txt 2> fit.err
+check_eval "the installed program fits with --plots" '[ $? = 0 ] && is_png figs/fit-1-force.png && is_png figs/surface-Fs-vs.png'
+# "file=MODULE [0];  dynamically loaded by LIBRARY": both from the install
+loaded() { sed -n "s/.*file=\([^ ]*lugrefit-$2.so\) \[0\];  dynamically loaded by \([^ ]*\) .*/\1 \2/p" "$1" | head -1; }
+l=$(loaded fit.err ceres) lp=$(loaded fit.err plplot)
+check_eval "... loading the installed modules through the installed library ($l; $lp)" \
+  'case "$l $lp" in "$W/prefix/"*" $W/prefix/"*liblugrefit.so.0" $W/prefix/"*" $W/prefix/"*liblugrefit.so.0) true ;; *) false ;; esac'
+cp -a prefix moved
+prefix_figs=$(ls figs | wc -l)
+LD_DEBUG=files moved/bin/lugrefit fit "$D" --plots figs2 --quiet > fit2.txt 2> fit2.err
+l=$(loaded fit2.err ceres)
+check_eval "a moved install still works and loads its own modules ($l)" \
+  '[ $? = 0 ] && [ "$(ls figs2 | wc -l)" = "$prefix_figs" ] && case "$l" in "$W/moved/"*" $W/moved/"*) true ;; *) false ;; esac'
+
 mkdir -p consumer && cat > consumer/CMakeLists.txt <<'C'
 cmake_minimum_required(VERSION 3.18)
 project(consumer C)
@@ -27,6 +47,7 @@ C
 cat > consumer/main.c <<'C'
 #include <stdio.h>
 #include <lugrefit/model.h>
+#include <lugrefit/modules.h>
 #include <lugrefit/replay.h>
 int main(void)
 {
@@ -38,7 +59,7 @@ int main(void)
     h->t[1] = 0.01; h->t[2] = 0.02; h->x[1] = 1e-6; h->x[2] = 2e-6;
     lf_history_difference(h, NULL);
     rc = lf_replay(m, p, h, F, NULL, &err);
-    printf("%s %d %.6g\n", lf_version(), rc, F[2]);
+    printf("%s %d %.6g module %d\n", lf_version(), rc, F[2], lf_module_check("ceres", &err));
     lf_history_free(h);
     lf_model_free(m);
     return rc;
@@ -54,4 +75,5 @@ if ldd "$BIN" | grep -q libasan; then pre=$(gcc -print-file-name=libasan.so); fi
 out=$(LD_PRELOAD="$pre" ASAN_OPTIONS=detect_leaks=0 \
       LD_LIBRARY_PATH="$W/prefix/lib:$W/prefix/lib/x86_64-linux-gnu" consumer/build/consumer 2>&1)
 check_eval "and runs a replay through it ($out)" '[ "${out%% *}" != "" ] && echo "$out" | grep -q " 0 "'
+check_eval "... and finds the installed Ceres module" 'echo "$out" | grep -q " module 0$"'
 finish
