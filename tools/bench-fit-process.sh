@@ -9,17 +9,10 @@ BIN=${1:-build/bin/lugrefit}
 N=${2:-21}
 W=$(mktemp -d)
 trap 'rm -rf "$W"' EXIT
-P="$W/p.json"
-cat > "$P" <<'J'
-{"format": "lugrefit-params/1", "model": "lugre",
- "parameters": {"sigma0": {"value": 1.5762e9}, "sigma1": {"value": 2.0e5},
-  "sigma2": {"value": 1.7513e5}, "Fc": {"value": 53240}, "Fs": {"value": 62275},
-  "vs": {"value": 0.003048}}}
-J
-"$BIN" synth --params "$P" --duration 59.995 --rate 200 --noise 266N --seed 5 -o "$W/t.csv" 2>/dev/null
+. "$(dirname "$0")/bench-test-data.sh"
 median() { sort -g | awk '{a[NR]=$1} END {printf "median %.4f s (quartiles %.4f .. %.4f), %d runs\n", a[int((NR+1)/2)], a[int((NR+3)/4)], a[int((3*NR+1)/4)], NR}'; }
 run() { for _ in $(seq "$N"); do
           s=$(date +%s.%N); "$@" >/dev/null 2>&1; e=$(date +%s.%N)
           awk -v s="$s" -v e="$e" 'BEGIN {print e - s}'; done | median; }
-printf 'fit    (whole process): '; run "$BIN" fit "$W/t.csv" --quiet
-printf 'replay (whole process): '; run "$BIN" replay "$W/t.csv" --params "$P" --quiet
+printf 'fit    (whole process): '; run "$BIN" fit "$T" --quiet
+printf 'replay (whole process): '; run "$BIN" replay "$T" --params "$P" --quiet
