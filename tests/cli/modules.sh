@@ -20,8 +20,13 @@ J
 "$BIN" synth --params p.json --duration 20 --noise 266N --seed 5 -o t.csv 2>/dev/null
 check_eval "synth made the test" '[ -s t.csv ]'
 
-# the shared objects a run maps (needed at start or loaded later), by file name
-maps() { LD_DEBUG=files "$@" 2>&1 >/dev/null | sed -n 's/.*file=\([^ ]*\) \[0\];  \(needed\|dynamically loaded\).*/\1/p' | sed 's|.*/||' | sort -u; }
+# the shared objects a run maps (needed at start or loaded later), by file
+# name; in a sanitizer build without the sanitizers' runtimes and what they
+# pull in (libstdc++, libgcc_s)
+san=""
+if ldd "$BIN" | grep -q libasan; then san="libasan|libubsan|libstdc\+\+|libgcc_s"; fi
+maps() { LD_DEBUG=files "$@" 2>&1 >/dev/null | sed -n 's/.*file=\([^ ]*\) \[0\];  \(needed\|dynamically loaded\).*/\1/p' | sed 's|.*/||' | sort -u |
+         { if [ -n "$san" ]; then grep -vE "^($san)"; else cat; fi; }; }
 maps "$BIN" --help > help.txt
 check_eval "--help maps no module, no Ceres, PLplot, NLopt, LAPACK or libstdc++ ($(tr '\n' ' ' < help.txt))" \
   '! grep -qE "lugrefit-|glog|plplot|nlopt|lapack|stdc\+\+" help.txt'
