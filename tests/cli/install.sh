@@ -8,6 +8,10 @@ B=$(cd "$(dirname "$BIN")/.." && pwd)
 rm -rf "$W" && mkdir -p "$W" && cd "$W" || exit 1
 WORK=$W
 . "$SRC/tests/support/clitest.sh"
+# Under LeakSanitizer builds: fontconfig (loaded by the cairo PNG driver)
+# keeps its font cache until exit by design; do not count it as a leak.
+printf 'leak:libfontconfig\nleak:libcairo\nleak:libpango\n' >"$W/lsan.supp"
+export LSAN_OPTIONS="suppressions=$W/lsan.supp${LSAN_OPTIONS:+:$LSAN_OPTIONS}"
 
 cmake --install "$B" --prefix "$W/prefix" > install.log 2>&1
 check_eval "cmake --install succeeds" '[ $? = 0 ]'
@@ -26,16 +30,18 @@ D=prefix/share/lugrefit/datasets/friction-13kip.csv
 LD_DEBUG=files prefix/bin/lugrefit fit "$D" --plots figs --quiet > fit.txt 2> fit.err
 check_eval "the installed program fits with --plots" '[ $? = 0 ] && is_png figs/fit-1-force.png && is_png figs/surface-Fs-vs.png'
 # "file=MODULE [0];  dynamically loaded by LIBRARY": both from the install
-loaded() { sed -n "s/.*file=\([^ ]*lugrefit-$2.so\) \[0\];  dynamically loaded by \([^ ]*\) .*/\1 \2/p" "$1" | head -1; }
+# (under AddressSanitizer, which intercepts dlopen, the loader is libasan)
+loaded() { sed -n "s/.*file=\([^ ]*lugrefit-$2.so\) \[0\];  dynamically loaded by \([^ ]*\) .*/\1 \2/p" "$1" | sed 's| [^ ]*libasan[^ ]*$| ASAN|' | head -1; }
+from() { case "$2" in "$1/"*" $1/"*liblugrefit.so.0|"$1/"*" ASAN") true ;; *) false ;; esac; }
 l=$(loaded fit.err ceres) lp=$(loaded fit.err plplot)
 check_eval "... loading the installed modules through the installed library ($l; $lp)" \
-  'case "$l $lp" in "$W/prefix/"*" $W/prefix/"*liblugrefit.so.0" $W/prefix/"*" $W/prefix/"*liblugrefit.so.0) true ;; *) false ;; esac'
+  'from "$W/prefix" "$l" && from "$W/prefix" "$lp"'
 cp -a prefix moved
 prefix_figs=$(ls figs | wc -l)
 LD_DEBUG=files moved/bin/lugrefit fit "$D" --plots figs2 --quiet > fit2.txt 2> fit2.err
 l=$(loaded fit2.err ceres)
 check_eval "a moved install still works and loads its own modules ($l)" \
-  '[ $? = 0 ] && [ "$(ls figs2 | wc -l)" = "$prefix_figs" ] && case "$l" in "$W/moved/"*" $W/moved/"*) true ;; *) false ;; esac'
+  '[ $? = 0 ] && [ "$(ls figs2 | wc -l)" = "$prefix_figs" ] && from "$W/moved" "$l"'
 
 mkdir -p consumer && cat > consumer/CMakeLists.txt <<'C'
 cmake_minimum_required(VERSION 3.18)
