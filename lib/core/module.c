@@ -152,18 +152,19 @@ int lf_module_load(const char *name, size_t size, const char *what, const void *
                    lf_error *err)
 {
     slot *s = find(name);
+    int ok;
     if (!s || !table || !what)
         return lf_error_set(err, LF_EINTERNAL, "lf_module_load: bad argument (module '%s')",
                             name ? name : "(null)");
     ensure(s);
-    if (s->table && s->table->size == size) {
-        /* written under the lock: callers keep it in a global that other
-         * threads read after their own call */
-        pthread_mutex_lock(&s->lock);
-        *table = s->table;
-        pthread_mutex_unlock(&s->lock);
+    ok = s->table && s->table->size == size;
+    /* written under the lock: callers keep it in a global that other
+     * threads read after their own call */
+    pthread_mutex_lock(&s->lock);
+    *table = ok ? s->table : NULL;
+    pthread_mutex_unlock(&s->lock);
+    if (ok)
         return LF_OK;
-    }
     if (s->table)
         return lf_error_set(err, LF_EINTERNAL,
                             "%s: the module lugrefit-%s.so has a table of %zu bytes, this "
@@ -187,6 +188,23 @@ int lf_module_check(const char *name, lf_error *err)
     return lf_error_set(err, LF_EINTERNAL, "module %s", s->why);
 }
 
+/* In a child forked while a prefetch was under way the loading thread does
+ * not exist: such a module is loaded again on first use in the child. */
+static void after_fork_child(void)
+{
+    size_t i;
+    for (i = 0; i < sizeof slots / sizeof *slots; i++) {
+        pthread_mutex_init(&slots[i].lock, NULL);
+        pthread_cond_init(&slots[i].cond, NULL);
+        if (slots[i].state == LOADING)
+            slots[i].state = IDLE;
+    }
+}
+
+static pthread_once_t atfork_once = PTHREAD_ONCE_INIT;
+static int atfork_ok;
+static void atfork_init(void) { atfork_ok = pthread_atfork(NULL, NULL, after_fork_child) == 0; }
+
 static void *prefetch_main(void *arg)
 {
     load(arg);
@@ -199,7 +217,7 @@ void lf_module_prefetch(const char *name)
     slot *s = find(name);
     pthread_attr_t attr;
     pthread_t t;
-    if (!s)
+    if (!s || pthread_once(&atfork_once, atfork_init) != 0 || !atfork_ok)
         return;
     pthread_mutex_lock(&s->lock);
     if (s->state == IDLE && pthread_attr_init(&attr) == 0) {
