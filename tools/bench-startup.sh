@@ -6,7 +6,8 @@
 # /bin/true, the floor of a process start through this harness.  Printed per
 # command: the median wall time with its quartiles and the median CPU time
 # (user + system) of N runs (default 21, after two warm-up rounds), the
-# ratios baseline / this build, and how many shared objects the process
+# ratios baseline / this build, the fit's own part (lf_fit's time as
+# `fit --json` reports it, N more runs), and how many shared objects the process
 # mapped (LD_DEBUG=files: the executable's dependencies and what it loaded
 # later).  Then the dynamic loader's own statistics for `--help`
 # (LD_DEBUG=statistics: relocations, and the time it spent).  With
@@ -56,7 +57,7 @@ echo "this build: $BIN"
 [ -n "$BASE" ] && echo "baseline:   $BASE"
 cd "$W"
 python3 - "$N" "$BIN" "$BASE" "$T" "$P" "$IR" <<'PY'
-import os, re, shutil, statistics, subprocess, sys, time
+import json, os, re, shutil, statistics, subprocess, sys, time
 n, new, base, csv, par, ir = int(sys.argv[1]), sys.argv[2], sys.argv[3], sys.argv[4], sys.argv[5], sys.argv[6] == "1"
 tests = [("--help", ["--help"]), ("replay", ["replay", csv, "--params", par, "--quiet"]),
          ("fit", ["fit", csv, "--quiet"])]
@@ -102,6 +103,17 @@ if base:
     for name, _ in tests:
         bw, bc = res[(name, "base")]; nw, nc = res[(name, "new")]
         print(f"  {name:8s} {bw / nw:5.2f}x wall  {bc / nc:5.2f}x CPU   ({1e3*(bw-nw):+.2f} ms wall saved)")
+# the fit's own part: lf_fit's seconds as the program reports them (--json)
+inproc = {}
+for r in range(n):
+    for b, prog in builds:
+        out = subprocess.run([prog, "fit", csv, "--json", "--quiet"], stdout=subprocess.PIPE,
+                             stderr=subprocess.DEVNULL, text=True).stdout
+        inproc.setdefault(b, []).append(json.loads(out)["fit"]["seconds"])
+print("\nof which the fit itself (lf_fit, in process; fit --json's fit.seconds, median):")
+for b, _ in builds:
+    print(f"  {b:5s} {1e3*statistics.median(inproc[b]):8.2f} ms; the rest (start-up, reading, output): "
+          f"{1e3*(res[('fit', b)][0] - statistics.median(inproc[b])):.2f} ms")
 print("\ntargets (issue 12, whole process, median wall):")
 for name, lim in (("--help", 3e-3), ("fit", 20e-3)):
     v = res[(name, "new")][0]
