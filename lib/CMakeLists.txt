@@ -31,9 +31,9 @@ target_include_directories(lugrefit SYSTEM PRIVATE
 target_link_libraries(lugrefit PRIVATE
   $<BUILD_INTERFACE:lugrefit_warnings>
   $<BUILD_INTERFACE:lugrefit_libcsv>
-  PkgConfig::GSL PkgConfig::JANSSON OpenMP::OpenMP_C Threads::Threads)
+  $<BUILD_INTERFACE:lugrefit_gsl> PkgConfig::JANSSON OpenMP::OpenMP_C Threads::Threads)
 target_link_libraries(lugrefit PUBLIC ${LIBM} ${CMAKE_DL_LIBS})
-target_link_options(lugrefit PRIVATE ${LF_LINK_OPTIONS})
+target_link_options(lugrefit PRIVATE ${LF_LINK_OPTIONS} ${LF_STATIC_DEPS_LINK})
 
 install(TARGETS lugrefit EXPORT lugrefitTargets
         LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}

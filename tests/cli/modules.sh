@@ -30,7 +30,7 @@ maps() { LD_DEBUG=files "$@" 2>&1 >/dev/null | sed -n 's/.*file=\([^ ]*\) \[0\];
 maps "$BIN" --help > help.txt
 check_eval "--help maps no module, no Ceres, PLplot, NLopt, LAPACK or libstdc++ ($(tr '\n' ' ' < help.txt))" \
   '! grep -qE "lugrefit-|glog|plplot|nlopt|lapack|stdc\+\+" help.txt'
-check_eval "--help maps at most 9 shared objects ($(wc -l < help.txt))" '[ "$(wc -l < help.txt)" -le 9 ]'
+check_eval "--help maps at most 8 shared objects ($(wc -l < help.txt))" '[ "$(wc -l < help.txt)" -le 8 ]'
 maps "$BIN" replay t.csv --params p.json --quiet > replay.txt
 check_eval "replay maps no module" '! grep -qE "lugrefit-|glog|plplot|nlopt|lapack|stdc\+\+" replay.txt'
 maps "$BIN" replay t.csv --params p.json --plot r.png --quiet > replay-plot.txt

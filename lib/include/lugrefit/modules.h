@@ -1,7 +1,8 @@
 /* lugrefit — the library's optional parts, loaded on first use.
  *
- * liblugrefit itself links only libc, libm, GSL, jansson, libcsv and
- * OpenMP's runtime.  The heavy dependencies sit in modules, shared objects
+ * liblugrefit itself maps only libc, libm, GSL's CBLAS, jansson and
+ * OpenMP's runtime (GSL and libcsv are linked into it, their symbols kept
+ * local).  The heavy dependencies sit in modules, shared objects
  * built and installed with the library in the folder `lugrefit` beside the
  * library's own file (LIBDIR/lugrefit/lugrefit-NAME.so); the library opens a
  * module the first time a function needs it, so a program that does not fit
