@@ -4,7 +4,8 @@
  * LUGREFIT_MODULE_DIR names is LF_EINTERNAL naming the file and the
  * loader's reason, and is remembered; a prefetch and first uses from
  * several threads at once all see one load; a child forked while a
- * prefetch runs loads the module itself instead of waiting forever; the
+ * prefetch runs finds the module loaded (fork waits for the load), neither
+ * half-loaded ("undefined symbol") nor waiting forever; the
  * loaded Ceres backend solves a problem through lf_lsq_ceres.
  *
  * The tests that change the environment or fork run in child processes
@@ -176,7 +177,10 @@ static void test_prefetch_and_threads(void **state)
 static int grandchild_check(void)
 {
     lf_error err;
-    return lf_module_check("plplot", &err) == LF_OK ? 0 : 30;
+    if (lf_module_check("plplot", &err) == LF_OK)
+        return 0;
+    fprintf(stderr, "grandchild: %s\n", err.msg);
+    return 30;
 }
 
 static int child_fork_during_prefetch(void)

@@ -130,10 +130,48 @@ static void finish(slot *s)
     pthread_mutex_unlock(&s->lock);
 }
 
+/* fork: a child of a process in which a thread is inside dlopen may find
+ * the loader half-way (a module mapped, its dependencies not relocated:
+ * "undefined symbol" in the child).  So fork waits for the loads under way
+ * to end, holding every slot's lock across it. */
+static void fork_prepare(void)
+{
+    size_t i;
+    for (i = 0; i < sizeof slots / sizeof *slots; i++) {
+        pthread_mutex_lock(&slots[i].lock);
+        while (slots[i].state == LOADING)
+            pthread_cond_wait(&slots[i].cond, &slots[i].lock);
+    }
+}
+
+static void fork_parent(void)
+{
+    size_t i = sizeof slots / sizeof *slots;
+    while (i-- > 0)
+        pthread_mutex_unlock(&slots[i].lock);
+}
+
+static void fork_child(void)
+{
+    size_t i;
+    for (i = 0; i < sizeof slots / sizeof *slots; i++) {
+        pthread_mutex_init(&slots[i].lock, NULL);
+        pthread_cond_init(&slots[i].cond, NULL);
+    }
+}
+
+static pthread_once_t atfork_once = PTHREAD_ONCE_INIT;
+static int atfork_ok;
+static void atfork_init(void)
+{
+    atfork_ok = pthread_atfork(fork_prepare, fork_parent, fork_child) == 0;
+}
+
 /* Loads s if nobody has; waits for a load under way (a prefetch). */
 static void ensure(slot *s)
 {
     int mine = 0;
+    pthread_once(&atfork_once, atfork_init);
     pthread_mutex_lock(&s->lock);
     while (s->state == LOADING)
         pthread_cond_wait(&s->cond, &s->lock);
@@ -187,23 +225,6 @@ int lf_module_check(const char *name, lf_error *err)
         return LF_OK;
     return lf_error_set(err, LF_EINTERNAL, "module %s", s->why);
 }
-
-/* In a child forked while a prefetch was under way the loading thread does
- * not exist: such a module is loaded again on first use in the child. */
-static void after_fork_child(void)
-{
-    size_t i;
-    for (i = 0; i < sizeof slots / sizeof *slots; i++) {
-        pthread_mutex_init(&slots[i].lock, NULL);
-        pthread_cond_init(&slots[i].cond, NULL);
-        if (slots[i].state == LOADING)
-            slots[i].state = IDLE;
-    }
-}
-
-static pthread_once_t atfork_once = PTHREAD_ONCE_INIT;
-static int atfork_ok;
-static void atfork_init(void) { atfork_ok = pthread_atfork(NULL, NULL, after_fork_child) == 0; }
 
 static void *prefetch_main(void *arg)
 {

@@ -47,8 +47,9 @@ int lf_module_check(const char *name, lf_error *err);
  * it.  No effect for a module loaded or being loaded already, for an
  * unknown name or NULL, or when no thread can be started (then the first
  * use loads it).  Never fails, never reports: errors surface at first use.
- * The thread is detached; a process may exit while it runs; a child forked
- * while it runs loads the module again itself on first use. */
+ * The thread is detached; a process may exit while it runs; fork() waits
+ * for it (and for any load under way) to end, so a child never inherits a
+ * module half-loaded. */
 void lf_module_prefetch(const char *name);
 
 #ifdef __cplusplus
