@@ -36,6 +36,15 @@ if(LUGREFIT_SANITIZE)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
+# Linking the project's shared objects: -z defs (every symbol a library uses
+# is resolved at its link, so nothing is left to fail at run time),
+# --as-needed (no DT_NEEDED on a library none of whose symbols it uses), -O1
+# (the linker optimises the dynamic symbol hash tables).
+set(LF_LINK_OPTIONS -Wl,-z,defs -Wl,--as-needed -Wl,-O1)
+if(LUGREFIT_SANITIZE)
+  set(LF_LINK_OPTIONS -Wl,--as-needed -Wl,-O1) # the sanitizer runtimes resolve at run time
+endif()
+
 add_subdirectory(lib)
 add_subdirectory(tools)
 

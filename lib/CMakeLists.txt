@@ -5,15 +5,6 @@ list(FILTER LF_LIB_SOURCES EXCLUDE REGEX "/device/export/") # templates, embedde
 # The modules' sources (core/module.h): not part of the library itself.
 list(FILTER LF_LIB_SOURCES EXCLUDE REGEX "/(fit/ceres\\.cc|fit/nlopt\\.c|[a-z]+/[a-z]+_module\\.c)$")
 
-# Linking: -z defs (every symbol the library uses is resolved at its link,
-# so nothing is left to fail at run time), --as-needed (no DT_NEEDED on a
-# library none of whose symbols it uses), -O1 (the linker optimises the
-# dynamic symbol hash tables).
-set(LF_LINK_OPTIONS -Wl,-z,defs -Wl,--as-needed -Wl,-O1)
-if(LUGREFIT_SANITIZE)
-  set(LF_LINK_OPTIONS -Wl,--as-needed -Wl,-O1) # the sanitizer runtimes resolve at run time
-endif()
-
 add_library(lugrefit SHARED ${LF_LIB_SOURCES})
 set_target_properties(lugrefit PROPERTIES
   VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}

@@ -1,12 +1,35 @@
+# The program is two parts (tools/lugrefit.c, tools/cli.c):
+#  - lugrefit, the launcher: links libc alone and answers --help and
+#    --version by itself;
+#  - liblugrefit-cli, the commands library (every cmd_*.c and common.c),
+#    loaded by the launcher with dlopen when a command runs, found through
+#    the launcher's RUNPATH; it links liblugrefit.
 file(GLOB LF_TOOL_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.c)
-add_executable(lugrefit_cli ${LF_TOOL_SOURCES})
-set_target_properties(lugrefit_cli PROPERTIES OUTPUT_NAME lugrefit
-  INSTALL_RPATH "$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")
-target_compile_definitions(lugrefit_cli PRIVATE _POSIX_C_SOURCE=200809L _DEFAULT_SOURCE
+list(REMOVE_ITEM LF_TOOL_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/lugrefit.c)
+
+add_library(lugrefit_commands SHARED ${LF_TOOL_SOURCES})
+set_target_properties(lugrefit_commands PROPERTIES OUTPUT_NAME lugrefit-cli
+  VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}
+  C_VISIBILITY_PRESET hidden INSTALL_RPATH "$ORIGIN")
+target_compile_definitions(lugrefit_commands PRIVATE _POSIX_C_SOURCE=200809L _DEFAULT_SOURCE
+  LUGREFIT_VERSION="${PROJECT_VERSION}"
   LUGREFIT_SRC_DATADIR="${PROJECT_SOURCE_DIR}/datasets"
   LUGREFIT_INSTALL_DATADIR="${CMAKE_INSTALL_FULL_DATADIR}/lugrefit/datasets")
-target_link_libraries(lugrefit_cli PRIVATE lugrefit lugrefit_warnings m)
-add_dependencies(lugrefit_cli lugrefit_modules) # loaded by the library on first use
+target_link_libraries(lugrefit_commands PRIVATE lugrefit lugrefit_warnings m)
+target_link_options(lugrefit_commands PRIVATE ${LF_LINK_OPTIONS})
+add_dependencies(lugrefit_commands lugrefit_modules) # loaded by the library on first use
+install(TARGETS lugrefit_commands LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR} NAMELINK_SKIP)
+
+add_executable(lugrefit_cli ${CMAKE_CURRENT_SOURCE_DIR}/lugrefit.c)
+set_target_properties(lugrefit_cli PROPERTIES OUTPUT_NAME lugrefit
+  BUILD_RPATH "${CMAKE_LIBRARY_OUTPUT_DIRECTORY}"
+  INSTALL_RPATH "$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")
+target_compile_definitions(lugrefit_cli PRIVATE _POSIX_C_SOURCE=200809L
+  LUGREFIT_VERSION="${PROJECT_VERSION}"
+  LF_CLI_SONAME="liblugrefit-cli.so.${PROJECT_VERSION_MAJOR}")
+target_link_libraries(lugrefit_cli PRIVATE lugrefit_warnings ${CMAKE_DL_LIBS})
+target_link_options(lugrefit_cli PRIVATE -Wl,--as-needed -Wl,-O1)
+add_dependencies(lugrefit_cli lugrefit_commands)
 install(TARGETS lugrefit_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(DIRECTORY ${PROJECT_SOURCE_DIR}/datasets/ DESTINATION ${CMAKE_INSTALL_DATADIR}/lugrefit/datasets
         FILES_MATCHING PATTERN "*.csv" PATTERN "*.json" PATTERN "*.md")

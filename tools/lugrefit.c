@@ -1,31 +1,34 @@
-/* lugrefit — the command-line program: git-style subcommand dispatch. */
-#include <malloc.h>
+/* lugrefit — the command-line program: git-style subcommand dispatch.
+ *
+ * This executable is a launcher that links libc alone: the usage text,
+ * --help and --version need nothing else, and cost a process start.  Every
+ * subcommand lives in the commands library liblugrefit-cli (cli.c, with
+ * liblugrefit and what it maps), which is loaded (dlopen) only when a
+ * command runs — found like any library of the executable, through its
+ * RUNPATH ($ORIGIN/../LIBDIR when installed) — and checked against this
+ * launcher's version. */
+#include <dlfcn.h>
 #include <stdio.h>
 #include <string.h>
 
-#include "common.h"
-#include "lugrefit/status.h"
+#include "commands.h"
 
-typedef struct {
-    const char *name;
-    int (*fn)(int, char **);
-    const char *summary;
-} command;
+#ifndef LUGREFIT_VERSION
+#define LUGREFIT_VERSION "0.0.0"
+#endif
+#ifndef LF_CLI_SONAME
+#define LF_CLI_SONAME "liblugrefit-cli.so.0"
+#endif
 
-static const command commands[] = {
-    {"synth", cmd_synth, "make a synthetic test history (stroke program + model force + noise)"},
-    {"replay", cmd_replay, "model force for a measured stroke, beside the measured force"},
-    {"fit", cmd_fit, "identify the parameters (grid + Ceres/NLopt), with uncertainty"},
-    {"surface", cmd_surface, "sum of squared residuals over a 1-D or 2-D parameter grid"},
-    {"compare", cmd_compare, "parameter sets side by side: rms, noise ratio, AIC/BIC, regimes"},
-    {"diagnose", cmd_diagnose, "where and why the model fails; which effect is missing"},
-    {"effects", cmd_effects, "the effects catalogue: each effect's equations and parameters"},
-    {"scale", cmd_scale, "scale a fitted friction element to a device (the 200 kN MFD)"},
-    {"loops", cmd_loops, "force-displacement and force-velocity loops of a device under a sine"},
-    {"export", cmd_export, "a parameter set for simulators: FMU, OpenSees, MATLAB, C, SSP, ..."},
-    {"building", cmd_building, "the thesis's building under an earthquake: MFD, MR damper, control"},
-    {"bench", cmd_bench, "speed figures on a synthetic 12,000-sample history"},
-    {"tour", cmd_tour, "the main job on the shipped default data"},
+/* the program's exit codes (SPEC §1; lugrefit/status.h) */
+enum { EXIT_USAGE = 64, EXIT_INTERNAL = 70 };
+
+static const struct {
+    const char *name, *summary;
+} commands[] = {
+#define LF_LAUNCHER_COMMAND_(name, summary) {#name, summary},
+    LF_COMMANDS(LF_LAUNCHER_COMMAND_)
+#undef LF_LAUNCHER_COMMAND_
 };
 
 static void usage(FILE *fp)
@@ -46,42 +49,62 @@ static void usage(FILE *fp)
                 "70 internal/solver failure, 73 output cannot be created.\n");
 }
 
-int main(int argc, char **argv)
+static int is_help(const char *a) { return strcmp(a, "-h") == 0 || strcmp(a, "--help") == 0; }
+
+static int is_command(const char *a)
 {
     size_t i;
-    /* Fits allocate and free buffers of a few MB per solver iteration; kept
-     * on the heap instead of fresh mmaps, they are not zero-filled by the
-     * kernel page by page each time. */
-    mallopt(M_MMAP_THRESHOLD, 256 * 1024 * 1024);
-    mallopt(M_TRIM_THRESHOLD, 512 * 1024 * 1024);
+    for (i = 0; i < sizeof commands / sizeof *commands; i++)
+        if (strcmp(a, commands[i].name) == 0)
+            return 1;
+    return 0;
+}
+
+/* Loads the commands library and runs argv[1]. */
+static int run(int argc, char **argv)
+{
+    const lf_cli_entry *e;
+    void *h = dlopen(LF_CLI_SONAME, RTLD_LAZY | RTLD_GLOBAL); /* GLOBAL: plugins bind to it */
+    if (!h) {
+        const char *why = dlerror();
+        fprintf(stderr, "lugrefit: cannot load the commands library %s (%s); reinstall lugrefit\n",
+                LF_CLI_SONAME, why ? why : "no reason given");
+        return EXIT_INTERNAL;
+    }
+    e = (const lf_cli_entry *)dlsym(h, "lugrefit_cli_entry");
+    if (!e || e->abi != LF_CLI_ABI || !e->version || strcmp(e->version, LUGREFIT_VERSION) != 0) {
+        fprintf(stderr,
+                "lugrefit: the commands library %s does not match this program (%s %s, ABI %u; "
+                "program %s, ABI %u); reinstall lugrefit\n",
+                LF_CLI_SONAME, e ? "library" : "no entry", e && e->version ? e->version : "?",
+                e ? e->abi : 0u, LUGREFIT_VERSION, LF_CLI_ABI);
+        return EXIT_INTERNAL;
+    }
+    return e->run(argc, argv);
+}
+
+int main(int argc, char **argv)
+{
     if (argc < 2) {
         usage(stderr);
-        return LF_EUSAGE;
+        return EXIT_USAGE;
     }
     if (strcmp(argv[1], "--version") == 0 || strcmp(argv[1], "version") == 0) {
-        printf("lugrefit %s\n", lf_version());
+        printf("lugrefit %s\n", LUGREFIT_VERSION);
         return 0;
     }
-    if (tool_is_help(argv[1]) || strcmp(argv[1], "help") == 0) {
-        if (argc > 2 && strcmp(argv[1], "help") == 0) {
+    if (is_help(argv[1]) || strcmp(argv[1], "help") == 0) {
+        if (argc > 2 && strcmp(argv[1], "help") == 0 && is_command(argv[2])) {
             char help[] = "--help";
-            char *sub[] = {argv[2], help, NULL};
-            for (i = 0; i < sizeof commands / sizeof *commands; i++)
-                if (strcmp(argv[2], commands[i].name) == 0)
-                    return commands[i].fn(2, sub);
+            char *sub[] = {argv[0], argv[2], help, NULL};
+            return run(3, sub);
         }
         usage(stdout);
         return 0;
     }
-    for (i = 0; i < sizeof commands / sizeof *commands; i++)
-        if (strcmp(argv[1], commands[i].name) == 0) {
-            int rc = tool_registry_init(&argc, argv);
-            if (rc == LF_OK)
-                rc = commands[i].fn(argc - 1, argv + 1);
-            tool_registry_free();
-            return rc;
-        }
+    if (is_command(argv[1]))
+        return run(argc, argv);
     fprintf(stderr, "lugrefit: unknown command '%s' (run 'lugrefit --help' for the list)\n",
             argv[1]);
-    return LF_EUSAGE;
+    return EXIT_USAGE;
 }

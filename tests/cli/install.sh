@@ -26,6 +26,13 @@ check_eval "datasets installed" 'ls prefix/share/lugrefit/datasets/friction-13ki
 LIBD=$(dirname "$(ls prefix/lib*/liblugrefit.so.0 prefix/lib/*/liblugrefit.so.0 2>/dev/null | head -1)")
 check_eval "modules installed in LIBDIR/lugrefit ($LIBD)" \
   'for m in ceres nlopt plplot lapack; do [ -f "$LIBD/lugrefit/lugrefit-$m.so" ] || exit 1; done'
+check_eval "the commands library installed beside liblugrefit" '[ -f "$LIBD/liblugrefit-cli.so.0" ]'
+# the launcher without its commands library: --help works, a command says why not
+mkdir -p lonely/bin && cp prefix/bin/lugrefit lonely/bin/
+check_eval "a launcher alone still answers --help" 'lonely/bin/lugrefit --help | grep -q "^commands:"'
+lonely/bin/lugrefit fit x.csv > lonely.out 2> lonely.err
+check_eval "... and a command exits 70 naming the commands library" \
+  '[ $? = 70 ] && grep -q "cannot load the commands library liblugrefit-cli.so.0" lonely.err && [ "$(wc -l < lonely.err)" = 1 ]'
 D=prefix/share/lugrefit/datasets/friction-13kip.csv
 LD_DEBUG=files prefix/bin/lugrefit fit "$D" --plots figs --quiet > fit.txt 2> fit.err
 check_eval "the installed program fits with --plots" '[ $? = 0 ] && is_png figs/fit-1-force.png && is_png figs/surface-Fs-vs.png'

@@ -28,11 +28,17 @@ if ldd "$BIN" | grep -q libasan; then san="libasan|libubsan|libstdc\+\+|libgcc_s
 maps() { LD_DEBUG=files "$@" 2>&1 >/dev/null | sed -n 's/.*file=\([^ ]*\) \[0\];  \(needed\|dynamically loaded\).*/\1/p' | sed 's|.*/||' | sort -u |
          { if [ -n "$san" ]; then grep -vE "^($san)"; else cat; fi; }; }
 maps "$BIN" --help > help.txt
-check_eval "--help maps no module, no Ceres, PLplot, NLopt, LAPACK or libstdc++ ($(tr '\n' ' ' < help.txt))" \
-  '! grep -qE "lugrefit-|glog|plplot|nlopt|lapack|stdc\+\+" help.txt'
-check_eval "--help maps at most 8 shared objects ($(wc -l < help.txt))" '[ "$(wc -l < help.txt)" -le 8 ]'
+check_eval "--help maps libc alone: the launcher, not the library ($(tr '\n' ' ' < help.txt))" \
+  '[ "$(cat help.txt)" = libc.so.6 ]'
+maps "$BIN" --version > version.txt
+check_eval "--version too" '[ "$(cat version.txt)" = libc.so.6 ]'
+maps "$BIN" fit --help > fithelp.txt
+check_eval "fit --help loads the commands library, no module" \
+  'grep -q "^liblugrefit-cli.so" fithelp.txt && grep -q "^liblugrefit.so" fithelp.txt && ! grep -qE "^lugrefit-|glog|plplot" fithelp.txt'
 maps "$BIN" replay t.csv --params p.json --quiet > replay.txt
-check_eval "replay maps no module" '! grep -qE "lugrefit-|glog|plplot|nlopt|lapack|stdc\+\+" replay.txt'
+check_eval "replay maps no module, no Ceres, PLplot, NLopt, LAPACK or libstdc++ ($(wc -l < replay.txt) objects)" \
+  '! grep -qE "^lugrefit-|glog|plplot|nlopt|lapack|stdc\+\+" replay.txt'
+check_eval "... at most 8 objects" '[ "$(wc -l < replay.txt)" -le 8 ]'
 maps "$BIN" replay t.csv --params p.json --plot r.png --quiet > replay-plot.txt
 check_eval "replay --plot loads lugrefit-plplot.so and PLplot, not Ceres" \
   'grep -q "^lugrefit-plplot.so$" replay-plot.txt && grep -q "^libplplot" replay-plot.txt && ! grep -qE "lugrefit-ceres|glog" replay-plot.txt'
@@ -43,7 +49,7 @@ maps "$BIN" fit t.csv --method nlopt:LN_BOBYQA --quiet > nlopt.txt
 check_eval "fit --method nlopt:... loads lugrefit-nlopt.so, not Ceres" \
   'grep -q "^lugrefit-nlopt.so$" nlopt.txt && ! grep -qE "lugrefit-ceres|glog" nlopt.txt'
 maps "$BIN" fit t.csv --method grid --quiet > grid.txt
-check_eval "fit --method grid loads no module" '! grep -q "lugrefit-" grid.txt'
+check_eval "fit --method grid loads no module" '! grep -q "^lugrefit-" grid.txt'
 maps "$BIN" building --control clipped --duration 2 --quiet > bld.txt
 check_eval "building --control clipped loads lugrefit-lapack.so, not Ceres" \
   'grep -q "^lugrefit-lapack.so$" bld.txt && ! grep -qE "lugrefit-ceres|glog" bld.txt'
