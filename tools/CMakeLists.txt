@@ -24,7 +24,7 @@ add_executable(lugrefit_cli ${CMAKE_CURRENT_SOURCE_DIR}/lugrefit.c)
 set_target_properties(lugrefit_cli PROPERTIES OUTPUT_NAME lugrefit
   BUILD_RPATH "${CMAKE_LIBRARY_OUTPUT_DIRECTORY}"
   INSTALL_RPATH "$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")
-target_compile_definitions(lugrefit_cli PRIVATE _POSIX_C_SOURCE=200809L
+target_compile_definitions(lugrefit_cli PRIVATE
   LUGREFIT_VERSION="${PROJECT_VERSION}"
   LF_CLI_SONAME="liblugrefit-cli.so.${PROJECT_VERSION_MAJOR}")
 target_link_libraries(lugrefit_cli PRIVATE lugrefit_warnings ${CMAKE_DL_LIBS})

@@ -7,8 +7,10 @@
  * command runs — found like any library of the executable, through its
  * RUNPATH ($ORIGIN/../LIBDIR when installed) — and checked against this
  * launcher's version. */
+#define _GNU_SOURCE /* dlinfo */
 #include <dlfcn.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include "commands.h"
@@ -60,15 +62,47 @@ static int is_command(const char *a)
     return 0;
 }
 
+/* Opens the commands library (RTLD_GLOBAL: plugins bind to liblugrefit
+ * through it).  By name first, which searches this program's RUNPATH; when
+ * dlopen is interposed (AddressSanitizer's, whose own object has no
+ * RUNPATH) that fails, and the folders the loader would search for this
+ * program (its LD_LIBRARY_PATH, RUNPATH, system folders: RTLD_DI_SERINFO)
+ * are tried by full path.  NULL with the first reason in why. */
+static void *open_cli(char *why, size_t size)
+{
+    const int mode = RTLD_LAZY | RTLD_GLOBAL;
+    void *h = dlopen(LF_CLI_SONAME, mode), *self;
+    const char *e;
+    Dl_serinfo sz, *si;
+    unsigned i;
+    if (h)
+        return h;
+    e = dlerror();
+    snprintf(why, size, "%s", e ? e : "no reason given");
+    if (!(self = dlopen(NULL, RTLD_LAZY)) || dlinfo(self, RTLD_DI_SERINFOSIZE, &sz) != 0 ||
+        !(si = malloc(sz.dls_size)))
+        return NULL;
+    if (dlinfo(self, RTLD_DI_SERINFOSIZE, si) == 0 && dlinfo(self, RTLD_DI_SERINFO, si) == 0)
+        for (i = 0; !h && i < si->dls_cnt; i++) {
+            char path[4096];
+            const char *dir = si->dls_serpath[i].dls_name;
+            if (dir && *dir && snprintf(path, sizeof path, "%s/%s", dir, LF_CLI_SONAME) <
+                                   (int)sizeof path)
+                h = dlopen(path, mode);
+        }
+    free(si);
+    return h;
+}
+
 /* Loads the commands library and runs argv[1]. */
 static int run(int argc, char **argv)
 {
     const lf_cli_entry *e;
-    void *h = dlopen(LF_CLI_SONAME, RTLD_LAZY | RTLD_GLOBAL); /* GLOBAL: plugins bind to it */
+    char why[1024];
+    void *h = open_cli(why, sizeof why);
     if (!h) {
-        const char *why = dlerror();
         fprintf(stderr, "lugrefit: cannot load the commands library %s (%s); reinstall lugrefit\n",
-                LF_CLI_SONAME, why ? why : "no reason given");
+                LF_CLI_SONAME, why);
         return EXIT_INTERNAL;
     }
     e = (const lf_cli_entry *)dlsym(h, "lugrefit_cli_entry");

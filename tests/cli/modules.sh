@@ -22,9 +22,9 @@ check_eval "synth made the test" '[ -s t.csv ]'
 
 # the shared objects a run maps (needed at start or loaded later), by file
 # name; in a sanitizer build without the sanitizers' runtimes and what they
-# pull in (libstdc++, libgcc_s)
+# pull in (libstdc++, libgcc_s, libm)
 san=""
-if ldd "$BIN" | grep -q libasan; then san="libasan|libubsan|libstdc\+\+|libgcc_s"; fi
+if ldd "$BIN" | grep -q libasan; then san="libasan|libubsan|libstdc\+\+|libgcc_s|libm\\."; fi
 maps() { LD_DEBUG=files "$@" 2>&1 >/dev/null | sed -n 's/.*file=\([^ ]*\) \[0\];  \(needed\|dynamically loaded\).*/\1/p' | sed 's|.*/||' | sort -u |
          { if [ -n "$san" ]; then grep -vE "^($san)"; else cat; fi; }; }
 maps "$BIN" --help > help.txt
