@@ -19,38 +19,35 @@ void lf_lsq_default_options(lf_lsq_options *opt)
     opt->threads = 1;
 }
 
-/* What the backends' solve functions leave in a summary they could not
- * fill. */
-static void summary_clear(lf_lsq_summary *s)
+/* The backend's table (core/module.h), or NULL with err set and the summary
+ * cleared as the backends' solve functions would leave it. */
+static const void *backend(const char *name, size_t size, const char *what,
+                           lf_lsq_summary *summary, lf_error *err)
 {
-    if (!s)
-        return;
-    memset(s, 0, sizeof *s);
-    s->initial_cost = s->final_cost = NAN;
+    const void *t;
+    if (lf_module_load(name, size, what, &t, err) == LF_OK)
+        return t;
+    if (summary) {
+        memset(summary, 0, sizeof *summary);
+        summary->initial_cost = summary->final_cost = NAN;
+    }
+    return NULL;
 }
 
 int lf_lsq_ceres(const lf_lsq_problem *pb, const lf_lsq_options *opt, double *u,
                  lf_lsq_summary *summary, lf_error *err)
 {
-    const void *t;
-    int rc = lf_module_load("ceres", sizeof(lf_lsq_ceres_module),
-                            "the Ceres backend of the fit (--method auto or ceres)", &t, err);
-    if (rc != LF_OK) {
-        summary_clear(summary);
-        return rc;
-    }
-    return ((const lf_lsq_ceres_module *)t)->solve(pb, opt, u, summary, err);
+    const lf_lsq_ceres_module *m =
+        backend("ceres", sizeof *m, "the Ceres backend of the fit (--method auto or ceres)",
+                summary, err);
+    return m ? m->solve(pb, opt, u, summary, err) : LF_EINTERNAL;
 }
 
 int lf_lsq_nlopt(const lf_lsq_problem *pb, const char *algorithm, const lf_lsq_options *opt,
                  double *u, lf_lsq_summary *summary, lf_error *err)
 {
-    const void *t;
-    int rc = lf_module_load("nlopt", sizeof(lf_lsq_nlopt_module),
-                            "the NLopt backend of the fit (--method nlopt:ALGORITHM)", &t, err);
-    if (rc != LF_OK) {
-        summary_clear(summary);
-        return rc;
-    }
-    return ((const lf_lsq_nlopt_module *)t)->solve(pb, algorithm, opt, u, summary, err);
+    const lf_lsq_nlopt_module *m =
+        backend("nlopt", sizeof *m, "the NLopt backend of the fit (--method nlopt:ALGORITHM)",
+                summary, err);
+    return m ? m->solve(pb, algorithm, opt, u, summary, err) : LF_EINTERNAL;
 }
