@@ -1,34 +1,37 @@
-/* lugrefit — the command-line program: git-style subcommand dispatch. */
+/* lugrefit — the command-line program: git-style subcommand dispatch.
+ *
+ * This executable is a launcher that links libc alone: the usage text,
+ * --help and --version need nothing else, and cost a process start.  Every
+ * subcommand lives in the commands library liblugrefit-cli (cli.c, with
+ * liblugrefit and what it maps), which is loaded (dlopen) only when a
+ * command runs — found like any library of the executable, through its
+ * RUNPATH ($ORIGIN/../LIBDIR when installed) — and checked against this
+ * launcher's version. */
+#define _GNU_SOURCE /* dlinfo */
+#include <dlfcn.h>
 #include <errno.h>
-#include <malloc.h>
-#include <signal.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
-#include "common.h"
-#include "lugrefit/atomic.h"
-#include "lugrefit/status.h"
+#include "commands.h"
 
-typedef struct {
-    const char *name;
-    int (*fn)(int, char **);
-    const char *summary;
-} command;
+#ifndef LUGREFIT_VERSION
+#define LUGREFIT_VERSION "0.0.0"
+#endif
+#ifndef LF_CLI_SONAME
+#define LF_CLI_SONAME "liblugrefit-cli.so.0"
+#endif
 
-static const command commands[] = {
-    {"synth", cmd_synth, "make a synthetic test history (stroke program + model force + noise)"},
-    {"replay", cmd_replay, "model force for a measured stroke, beside the measured force"},
-    {"fit", cmd_fit, "identify the parameters (grid + Ceres/NLopt), with uncertainty"},
-    {"surface", cmd_surface, "sum of squared residuals over a 1-D or 2-D parameter grid"},
-    {"compare", cmd_compare, "parameter sets side by side: rms, noise ratio, AIC/BIC, regimes"},
-    {"diagnose", cmd_diagnose, "where and why the model fails; which effect is missing"},
-    {"effects", cmd_effects, "the effects catalogue: each effect's equations and parameters"},
-    {"scale", cmd_scale, "scale a fitted friction element to a device (the 200 kN MFD)"},
-    {"loops", cmd_loops, "force-displacement and force-velocity loops of a device under a sine"},
-    {"export", cmd_export, "a parameter set for simulators: FMU, OpenSees, MATLAB, C, SSP, ..."},
-    {"building", cmd_building, "the thesis's building under an earthquake: MFD, MR damper, control"},
-    {"bench", cmd_bench, "speed figures on a synthetic 12,000-sample history"},
-    {"tour", cmd_tour, "the main job on the shipped default data"},
+/* the program's exit codes (SPEC §1; lugrefit/status.h) */
+enum { EXIT_USAGE = 64, EXIT_INTERNAL = 70, EXIT_CANTCREAT = 73 };
+
+static const struct {
+    const char *name, *summary;
+} commands[] = {
+#define LF_LAUNCHER_COMMAND_(name, summary) {#name, summary},
+    LF_COMMANDS(LF_LAUNCHER_COMMAND_)
+#undef LF_LAUNCHER_COMMAND_
 };
 
 static void usage(FILE *fp)
@@ -49,91 +52,105 @@ static void usage(FILE *fp)
                 "70 internal/solver failure, 73 output cannot be created.\n");
 }
 
-/* A command's output is only delivered once stdout has taken it: a full
- * disk or a closed device behind stdout is an output that could not be
- * created (73), not a success. */
+static int is_help(const char *a) { return strcmp(a, "-h") == 0 || strcmp(a, "--help") == 0; }
+
+static int is_command(const char *a)
+{
+    size_t i;
+    for (i = 0; i < sizeof commands / sizeof *commands; i++)
+        if (strcmp(a, commands[i].name) == 0)
+            return 1;
+    return 0;
+}
+
+/* Opens the commands library (RTLD_GLOBAL: plugins bind to liblugrefit
+ * through it).  By name first, which searches this program's RUNPATH; when
+ * dlopen is interposed (AddressSanitizer's, whose own object has no
+ * RUNPATH) that fails, and the folders the loader would search for this
+ * program (its LD_LIBRARY_PATH, RUNPATH, system folders: RTLD_DI_SERINFO)
+ * are tried by full path.  NULL with the first reason in why. */
+static void *open_cli(char *why, size_t size)
+{
+    const int mode = RTLD_LAZY | RTLD_GLOBAL;
+    void *h = dlopen(LF_CLI_SONAME, mode), *self;
+    const char *e;
+    Dl_serinfo sz, *si;
+    unsigned i;
+    if (h)
+        return h;
+    e = dlerror();
+    snprintf(why, size, "%s", e ? e : "no reason given");
+    if (!(self = dlopen(NULL, RTLD_LAZY)) || dlinfo(self, RTLD_DI_SERINFOSIZE, &sz) != 0 ||
+        !(si = malloc(sz.dls_size)))
+        return NULL;
+    if (dlinfo(self, RTLD_DI_SERINFOSIZE, si) == 0 && dlinfo(self, RTLD_DI_SERINFO, si) == 0)
+        for (i = 0; !h && i < si->dls_cnt; i++) {
+            char path[4096];
+            const char *dir = si->dls_serpath[i].dls_name;
+            if (dir && *dir && snprintf(path, sizeof path, "%s/%s", dir, LF_CLI_SONAME) <
+                                   (int)sizeof path)
+                h = dlopen(path, mode);
+        }
+    free(si);
+    return h;
+}
+
+/* Loads the commands library and runs argv[1]. */
+static int run(int argc, char **argv)
+{
+    const lf_cli_entry *e;
+    char why[1024];
+    void *h = open_cli(why, sizeof why);
+    if (!h) {
+        fprintf(stderr, "lugrefit: cannot load the commands library %s (%s); reinstall lugrefit\n",
+                LF_CLI_SONAME, why);
+        return EXIT_INTERNAL;
+    }
+    e = (const lf_cli_entry *)dlsym(h, "lugrefit_cli_entry");
+    if (!e || e->abi != LF_CLI_ABI || !e->version || strcmp(e->version, LUGREFIT_VERSION) != 0) {
+        fprintf(stderr,
+                "lugrefit: the commands library %s does not match this program (%s %s, ABI %u; "
+                "program %s, ABI %u); reinstall lugrefit\n",
+                LF_CLI_SONAME, e ? "library" : "no entry", e && e->version ? e->version : "?",
+                e ? e->abi : 0u, LUGREFIT_VERSION, LF_CLI_ABI);
+        return EXIT_INTERNAL;
+    }
+    return e->run(argc, argv);
+}
+
+/* What the launcher itself printed is only delivered once stdout has taken
+ * it: a full disk or a closed device behind stdout is an output that could
+ * not be created (73), not a success.  (The commands library does the same
+ * for what a command prints.) */
 static int finish_stdout(int rc)
 {
     if (fflush(stdout) != 0 || ferror(stdout)) {
         fprintf(stderr, "lugrefit: cannot write to standard output: %s\n", strerror(errno));
-        return rc != 0 ? rc : LF_ECANTCREAT;
+        return rc != 0 ? rc : EXIT_CANTCREAT;
     }
     return rc;
 }
 
-/* An interrupted run removes its temporary output files, then dies of the
- * same signal (so the caller sees how it ended). */
-static void on_fatal_signal(int sig)
-{
-    lf_atomic_cleanup_signal();
-    signal(sig, SIG_DFL);
-    raise(sig);
-}
-
-static void catch_fatal_signals(void)
-{
-    static const int sigs[] = {SIGINT, SIGTERM, SIGHUP, SIGQUIT, SIGPIPE, SIGXFSZ, SIGALRM};
-    struct sigaction sa;
-    size_t k;
-    memset(&sa, 0, sizeof sa);
-    sa.sa_handler = on_fatal_signal;
-    sigemptyset(&sa.sa_mask);
-    for (k = 0; k < sizeof sigs / sizeof *sigs; k++) {
-        struct sigaction old;
-        /* a signal ignored by the caller (nohup, a pipeline) stays ignored */
-        if (sigaction(sigs[k], NULL, &old) == 0 && old.sa_handler == SIG_IGN)
-            continue;
-        sigaction(sigs[k], &sa, NULL);
-    }
-}
-
-static int run(int argc, char **argv);
-
 int main(int argc, char **argv)
 {
-    catch_fatal_signals();
-    return finish_stdout(run(argc, argv));
-}
-
-static int run(int argc, char **argv)
-{
-    size_t i;
-    /* Fits allocate and free buffers of a few MB per solver iteration; kept
-     * on the heap instead of fresh mmaps, they are not zero-filled by the
-     * kernel page by page each time. */
-    mallopt(M_MMAP_THRESHOLD, 256 * 1024 * 1024);
-    mallopt(M_TRIM_THRESHOLD, 512 * 1024 * 1024);
     if (argc < 2) {
         usage(stderr);
-        return LF_EUSAGE;
+        return EXIT_USAGE;
     }
     if (strcmp(argv[1], "--version") == 0 || strcmp(argv[1], "version") == 0) {
-        printf("lugrefit %s\n", lf_version());
-        return 0;
+        printf("lugrefit %s\n", LUGREFIT_VERSION);
+        return finish_stdout(0);
     }
-    if (tool_is_help(argv[1]) || strcmp(argv[1], "help") == 0) {
-        if (argc > 2 && strcmp(argv[1], "help") == 0) {
+    if (is_help(argv[1]) || strcmp(argv[1], "help") == 0) {
+        if (argc > 2 && strcmp(argv[1], "help") == 0 && is_command(argv[2])) {
             char help[] = "--help";
-            char *sub[] = {argv[2], help, NULL};
-            for (i = 0; i < sizeof commands / sizeof *commands; i++)
-                if (strcmp(argv[2], commands[i].name) == 0)
-                    return commands[i].fn(2, sub);
+            char *sub[] = {argv[0], argv[2], help, NULL};
+            return run(3, sub);
         }
         usage(stdout);
-        return 0;
+        return finish_stdout(0);
     }
-    for (i = 0; i < sizeof commands / sizeof *commands; i++)
-        if (strcmp(argv[1], commands[i].name) == 0) {
-            int rc = tool_registry_init(&argc, argv);
-            if (rc == LF_OK)
-                rc = commands[i].fn(argc - 1, argv + 1);
-            tool_registry_free();
-            return rc;
-        }
-    {
-        char name[256];
-        fprintf(stderr, "lugrefit: unknown command '%s' (run 'lugrefit --help' for the list)\n",
-                lf_text_escape(name, sizeof name, argv[1]));
-    }
-    return LF_EUSAGE;
+    /* an unknown command too goes to the commands library, which names it
+     * with its control characters escaped (lf_text_escape) */
+    return run(argc, argv);
 }
