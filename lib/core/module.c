@@ -51,7 +51,7 @@ int lf_module_dir(char *buf, size_t size, lf_error *err)
     const char *env = secure_getenv("LUGREFIT_MODULE_DIR"), *slash;
     int n;
     if (!buf || size == 0)
-        return lf_error_set(err, LF_EINTERNAL, "lf_module_dir: NULL argument");
+        return lf_error_set(err, LF_EINTERNAL, "the modules folder: no buffer to write it to (an internal error)");
     if (env && *env) {
         n = snprintf(buf, size, "%s", env);
     } else {
@@ -192,7 +192,7 @@ int lf_module_load(const char *name, size_t size, const char *what, const void *
     slot *s = find(name);
     int ok;
     if (!s || !table || !what)
-        return lf_error_set(err, LF_EINTERNAL, "lf_module_load: bad argument (module '%s')",
+        return lf_error_set(err, LF_EINTERNAL, "loading module '%s': an unknown module or a missing argument (an internal error)",
                             name ? name : "(null)");
     ensure(s);
     ok = s->table && s->table->size == size;
