@@ -252,9 +252,13 @@ static double storey_drift(const double *x, size_t s) { return s > 1 ? x[s - 1] 
 
 /* y += Aᵀ-stored product: y[i] += Σ_j At[j·m + i]·x[j] (At holds the m×n
  * matrix by columns), column by column: the inner loop is independent
- * across i and the arrays do not alias, so the compiler vectorises it */
-static void axpy_cols(size_t m, size_t n, const double *restrict At, const double *restrict x,
-                      double *restrict y)
+ * across i and the arrays do not alias, so the compiler vectorises it.
+ * Always inlined, so that a call with a constant m (FIXED_N below) is
+ * compiled for that size: unrolled, no loop control, no scalar tail. */
+static inline __attribute__((always_inline)) void axpy_cols(size_t m, size_t n,
+                                                            const double *restrict At,
+                                                            const double *restrict x,
+                                                            double *restrict y)
 {
     size_t i, j;
     for (j = 0; j < n; j++) {
@@ -263,6 +267,64 @@ static void axpy_cols(size_t m, size_t n, const double *restrict At, const doubl
             y[i] += col[i] * xj;
     }
 }
+
+/* The restoring forces fr = K x + C ẋ of the n floors, the strain energy
+ * ½ xᵀK x and the damping power ẋᵀC ẋ from their parts.  Inlined like
+ * axpy_cols. */
+static inline __attribute__((always_inline)) void restoring(size_t n, const double *restrict K,
+                                                            const double *restrict C,
+                                                            const double *restrict x,
+                                                            const double *restrict xd,
+                                                            double *restrict fr, double *e_str,
+                                                            double *p_damp)
+{
+    size_t i, j;
+    double es = 0.0, pd = 0.0;
+    for (i = 0; i < n; i++) {
+        double kx = 0.0, cx = 0.0;
+        for (j = 0; j < n; j++) {
+            kx += K[i * n + j] * x[j];
+            cx += C[i * n + j] * xd[j];
+        }
+        es += 0.5 * x[i] * kx;
+        pd += xd[i] * cx;
+        fr[i] = kx + cx;
+    }
+    *e_str = es;
+    *p_damp = pd;
+}
+
+/* The absolute accelerations −M⁻¹ fr and the kinetic energy ½ ẋᵀM ẋ for a
+ * diagonal (lumped) mass matrix.  Inlined like axpy_cols. */
+static inline __attribute__((always_inline)) void lumped_accelerations(
+    size_t n, const double *restrict M, const double *restrict minv, const double *restrict fr,
+    const double *restrict xd, double *restrict acc, double *e_kin)
+{
+    size_t i;
+    double ek = 0.0;
+    for (i = 0; i < n; i++) {
+        acc[i] = 0.0 - fr[i] * minv[i * n + i]; /* +0 at rest */
+        ek += 0.5 * M[i * n + i] * xd[i] * xd[i];
+    }
+    *e_kin = ek;
+}
+
+/* zp = Γ_g a_g: the ground's column of Γ times the held ground
+ * acceleration, the predictor's start.  Inlined like axpy_cols. */
+static inline __attribute__((always_inline)) void held_ground(size_t m, const double *restrict col,
+                                                              double ag, double *restrict zp)
+{
+    size_t i;
+    for (i = 0; i < m; i++)
+        zp[i] = col[i] * ag;
+}
+
+/* The step's products for the storey count the thesis's building has (3
+ * floors, a state of 6) compiled for that size, any other size by the same
+ * code with run-time bounds: one definition, two instantiations, the same
+ * arithmetic in the same order (so the same numbers). */
+#define FIXED_N 3
+#define SIZED(n, call3, calln) ((n) == FIXED_N ? (call3) : (calln))
 
 /* D[s][i]: storey_drift of floor i (0-based) moved by 1, storey s (1-based) */
 static double unit_drift(size_t i, size_t s)
@@ -528,26 +590,16 @@ int lf_building_run(lf_building *b, const lf_ground *g, const lf_building_option
         /* the restoring forces K x + C ẋ + Λ F (the strain energy and the
          * damping power from their parts), then the absolute
          * accelerations −M⁻¹(K x + C ẋ + Λ F) and the kinetic energy */
-        for (i = 0; i < n; i++) {
-            double kx = 0.0, cx = 0.0;
-            for (j = 0; j < n; j++) {
-                kx += s->K[i * n + j] * x[j];
-                cx += s->C[i * n + j] * xd[j];
-            }
-            e_str += 0.5 * x[i] * kx;
-            p_damp += xd[i] * cx;
-            fr[i] = kx + cx;
-        }
+        SIZED(n, restoring(FIXED_N, s->K, s->C, x, xd, fr, &e_str, &p_damp),
+              restoring(n, s->K, s->C, x, xd, fr, &e_str, &p_damp));
         for (d = 0; d < nd; d++) {
             fr[b->storey[d] - 1] += Fk[d];
             if (b->lower[d])
                 fr[b->lower[d] - 1] -= Fk[d];
         }
         if (mdiag) {
-            for (i = 0; i < n; i++) {
-                acc[i] = 0.0 - fr[i] * minv[i * n + i]; /* +0 at rest */
-                e_kin += 0.5 * s->M[i * n + i] * xd[i] * xd[i];
-            }
+            SIZED(n, lumped_accelerations(FIXED_N, s->M, minv, fr, xd, acc, &e_kin),
+                  lumped_accelerations(n, s->M, minv, fr, xd, acc, &e_kin));
         } else {
             for (i = 0; i < n; i++) {
                 double a = 0.0, mv = 0.0;
@@ -664,9 +716,9 @@ int lf_building_run(lf_building *b, const lf_ground *g, const lf_building_option
             }
         }
         /* ---- predictor: the structure without the devices' held forces ---- */
-        for (i = 0; i < N; i++)
-            zp[i] = GamT[nd * N + i] * ag[k];
-        axpy_cols(N, N, PhiT, z, zp);
+        SIZED(n, held_ground(2 * FIXED_N, GamT + nd * N, ag[k], zp),
+              held_ground(N, GamT + nd * N, ag[k], zp));
+        SIZED(n, axpy_cols(2 * FIXED_N, 2 * FIXED_N, PhiT, z, zp), axpy_cols(N, N, PhiT, z, zp));
         for (d = 0; d < nd; d++)
             yp[d] = dev_stroke(b, zp, d);
         /* ---- the held device forces ---- */
@@ -729,7 +781,7 @@ int lf_building_run(lf_building *b, const lf_ground *g, const lf_building_option
         /* ---- the exact step with the held forces ---- */
         {
             double mdx = 0.0;
-            axpy_cols(N, nd, GamT, Fbar, zp);
+            SIZED(n, axpy_cols(2 * FIXED_N, nd, GamT, Fbar, zp), axpy_cols(N, nd, GamT, Fbar, zp));
             /* input energy −∫ ẋᵀ M 1 a_g dt with a_g held: −ā·1ᵀM·Δx (exact) */
             for (i = 0; i < n; i++)
                 mdx += m1[i] * (zp[i] - z[i]);
