@@ -8,6 +8,7 @@
 #include <string.h>
 
 #include "diagnose/priv.h"
+#include "objective/span.h"
 
 #define GS_TOL_BASE 1e-9 /* a base column this close to the others is dropped */
 #define GS_TOL_EFF 1e-7  /* an effect column this close to the base span is dropped */
@@ -32,13 +33,10 @@ typedef struct cand_work {
     double screen_bic;
 } cand_work;
 
-/* The base: orthonormal basis of J0 and its R factor. */
+/* The base: the span of J0. */
 typedef struct base_work {
     size_t n, p0;             /* counted rows, free base variables */
-    double *Q0;               /* n × p0 */
-    double R0[DG_MAXP * DG_MAXP];
-    unsigned char keep0[DG_MAXP];
-    size_t rank0;
+    lf_span span0;            /* of the base columns */
     double *r0;               /* residual at theta0, counted rows */
     double ssr0, sigma2;
 } base_work;
@@ -57,18 +55,16 @@ static void residual_rows(const lf_history *h, const double *F, double *r)
  * model's free variables) into step.  lm_out (may be NULL): rᵀPr/σ².
  * Returns 0 ok, 1 unusable point, -1 out of memory. */
 static int linearise(const base_work *bw, cand_work *cw, const lf_history *h,
-                     const double *theta, const unsigned char *fixed, int forward,
-                     double *ssr_lin, double *lm_out, size_t *rank_out, double *step)
+                     const double *theta, const unsigned char *fixed, double *ssr_lin,
+                     double *lm_out, size_t *rank_out, double *step)
 {
     dg_fit f;
-    size_t n = bw->n, ke = 0, j, k, i;
-    double *cols = NULL, *r = NULL, *tmp = NULL, ssr = 0.0;
-    double R[DG_MAXP * DG_MAXP], g[DG_MAXP], be[DG_MAXP], g0[DG_MAXP], b0[DG_MAXP];
-    unsigned char keep[DG_MAXP];
+    const size_t n = bw->n;
+    size_t ke = 0, j, k, i;
+    double *cols = NULL, *r = NULL, *tmp = NULL, ssr = 0.0, be[DG_MAXP], b0[DG_MAXP];
     int rc = 0;
     if (dg_fit_init(&f, cw->m, h, theta, fixed, NULL) != LF_OK)
         return -1;
-    f.nthreads = 1;
     ke = f.nfree - bw->p0;
     cols = malloc((f.nfree * n + 2 * n) * sizeof *cols);
     if (!cols) {
@@ -91,67 +87,36 @@ static int linearise(const base_work *bw, cand_work *cw, const lf_history *h,
         memset(step, 0, f.nfree * sizeof *step);
         goto done;
     }
-    if (!forward) {
-        if (dg_fit_jacobian(&f, theta, bw->p0, cols) != 0) {
-            rc = 1;
-            goto done;
-        }
-    } else {
-        /* forward differences from the force at theta (screening points
-         * away from the null: accuracy matters less than replays) */
-        double u[DG_MAXP], up[DG_MAXP], th[DG_MAXP], *Fp = f.fd;
-        dg_fit_theta_to_u(&f, theta, u);
-        for (k = bw->p0; k < f.nfree; k++) {
-            double dd = 1e-7 * fmax(1.0, fabs(u[k]));
-            size_t row = 0;
-            memcpy(up, u, f.nfree * sizeof *up);
-            if (u[k] + dd > f.hi[k])
-                dd = -dd;
-            up[k] = u[k] + dd;
-            dg_fit_u_to_theta(&f, up, th);
-            if (dg_force(cw->m, h, th, Fp, NULL) != 0) {
-                rc = 1;
-                goto done;
-            }
-            for (i = 0; i < h->n; i++)
-                if (dg_counted(h, i))
-                    cols[k * n + row++] = (Fp[i] - f.F[i]) / dd;
-        }
+    if (dg_fit_jacobian(&f, theta, bw->p0, cols) != 0) {
+        rc = 1;
+        goto done;
     }
     {
-        double *E = cols + bw->p0 * n;
-        double *Ecopy = malloc(ke * n * sizeof *Ecopy);
-        size_t rk;
-        double red = 0.0, redb = 0.0;
-        if (!Ecopy) {
+        const double *E = cols + bw->p0 * n;
+        lf_span se;
+        double red, redb;
+        if (lf_span_make(&se, E, n, ke, &bw->span0, GS_TOL_EFF) != 0) {
             rc = -1;
             goto done;
         }
-        memcpy(Ecopy, E, ke * n * sizeof *E);
-        rk = dg_gs_orth(bw->Q0, bw->rank0 ? bw->p0 : 0, E, n, ke, GS_TOL_EFF, R, keep);
-        dg_gs_project(E, n, ke, keep, r, g);
-        for (j = 0; j < ke; j++)
-            red += g[j] * g[j];
-        dg_gs_solve(R, ke, keep, g, be);
-        /* the base part of the step: β0 = R0⁻¹ Q0ᵀ (r − Je·βe) */
+        red = lf_span_project(&se, r, NULL);
+        lf_span_coef(&se, r, be);
+        /* the base part of the step: β0 = J0⁺ (r − Je·βe) */
         memcpy(tmp, r, n * sizeof *tmp);
         for (j = 0; j < ke; j++)
             if (be[j] != 0.0)
                 for (i = 0; i < n; i++)
-                    tmp[i] -= Ecopy[j * n + i] * be[j];
-        dg_gs_project(bw->Q0, n, bw->p0, bw->keep0, tmp, g0);
-        dg_gs_solve(bw->R0, bw->p0, bw->keep0, g0, b0);
+                    tmp[i] -= E[j * n + i] * be[j];
+        lf_span_coef(&bw->span0, tmp, b0);
         /* the residual's own component in the base span (zero at an exact
          * optimum of the null model) */
-        dg_gs_project(bw->Q0, n, bw->p0, bw->keep0, r, g0);
-        for (j = 0; j < bw->p0; j++)
-            redb += g0[j] * g0[j];
-        free(Ecopy);
+        redb = lf_span_project(&bw->span0, r, NULL);
         *ssr_lin = fmax(ssr - red - redb, 1e-12 * ssr);
         if (lm_out)
             *lm_out = bw->sigma2 > 0 ? red / bw->sigma2 : 0.0;
         if (rank_out)
-            *rank_out = rk;
+            *rank_out = se.rank;
+        lf_span_free(&se);
         for (k = 0; k < bw->p0; k++)
             step[k] = b0[k];
         for (k = 0; k < ke; k++)
@@ -187,7 +152,7 @@ static int apply_step(const cand_work *cw, const lf_history *h, const double *th
 }
 
 /* Screening of one candidate.
- *   1. The score test at the null (central differences), and the
+ *   1. The score test at the null (the objective's Jacobian), and the
  *      Gauss–Newton step it implies (two starts: with and without the
  *      base parameters' share of the step).
  *   2. A ladder of strengths along the effect's typical direction,
@@ -195,8 +160,8 @@ static int apply_step(const cand_work *cw, const lf_history *h, const double *th
  *      that may take either sign), at the base parameters: one replay
  *      each.  It catches what a derivative at the null cannot: a null that
  *      is a flat spot (a fade with no heating yet), or an effect that does
- *      not switch on continuously.  The best rung is linearised (forward
- *      differences) and gives further starts. */
+ *      not switch on continuously.  The best rung is linearised (the
+ *      objective's Jacobian) and gives further starts. */
 static const double LADDER[] = {1e-4, 3e-4, 1e-3, 3e-3, 1e-2, 3e-2, 0.1, 0.3, 1.0, 3.0, 10.0};
 #define NLADDER (sizeof LADDER / sizeof *LADDER)
 
@@ -252,7 +217,7 @@ static int screen_one(const base_work *bw, cand_work *cw, const lf_history *h,
         cw->th_null[m0->np + j] = cw->type->param[j].null_value;
     cw->nstarts = 0;
     add_start(cw, cw->th_null);
-    rc = linearise(bw, cw, h, cw->th_null, fixed, 0, &ssr_null, &cw->lm, &rank, step);
+    rc = linearise(bw, cw, h, cw->th_null, fixed, &ssr_null, &cw->lm, &rank, step);
     if (rc < 0)
         return -1;
     cw->rank = rc == 0 ? rank : 0;
@@ -282,7 +247,7 @@ static int screen_one(const base_work *bw, cand_work *cw, const lf_history *h,
         add_start(cw, best_th);
         if (best < cw->ssr_lin)
             cw->ssr_lin = best;
-        rc = linearise(bw, cw, h, best_th, fixed, 1, &ssr_t, NULL, NULL, step);
+        rc = linearise(bw, cw, h, best_th, fixed, &ssr_t, NULL, NULL, step);
         if (rc < 0)
             return -1;
         if (rc == 0) {
@@ -302,7 +267,7 @@ static int screen_one(const base_work *bw, cand_work *cw, const lf_history *h,
  * its parameters set to 1e-4 ... 100 times their typical distance from the
  * null (decades), the base parameters carried from the previous rung, and
  * at each rung DEEP_ITER Levenberg–Marquardt iterations over all the
- * parameters (finite differences); it stops where the SSR has risen twice
+ * parameters (the objective's Jacobian); it stops where the SSR has risen twice
  * in a row beyond four times the null's.  The best point found starts a
  * full refit.  A lag, a delay or a gap
  * far beyond its typical size sits behind a local minimum at the null
@@ -340,7 +305,6 @@ static int deep_one(cand_work *cw, const lf_history *h, const lf_model *m0,
             break;
         if (dg_fit_init(&f, cw->m, h, th, fx, NULL) != LF_OK)
             return -1;
-        f.nthreads = 1;
         rc = dg_fit_run(&f, th, DEEP_ITER, &s, NULL);
         dg_fit_clear(&f);
         if (rc == LF_EINTERNAL)
@@ -666,20 +630,30 @@ int dg_candidates(lf_diagnosis *d, const lf_history *h, const lf_paramset *ps,
     bw.p0 = f0.nfree;
     bw.ssr0 = ssr0;
     bw.sigma2 = ssr0 / (double)bw.n;
-    bw.Q0 = malloc((bw.p0 ? bw.p0 : 1) * bw.n * sizeof *bw.Q0);
     bw.r0 = malloc(bw.n * sizeof *bw.r0);
-    if (!bw.Q0 || !bw.r0) {
+    if (!bw.r0) {
         rc = lf_error_set(err, LF_EINTERNAL, "out of memory");
         goto done;
     }
     residual_rows(h, F0, bw.r0);
     if (bw.p0) {
-        if (dg_fit_jacobian(&f0, theta0, 0, bw.Q0) != 0) {
+        double *J0 = malloc(bw.p0 * bw.n * sizeof *J0);
+        if (!J0) {
+            rc = lf_error_set(err, LF_EINTERNAL, "out of memory");
+            goto done;
+        }
+        if (dg_fit_jacobian(&f0, theta0, 0, J0) != 0) {
+            free(J0);
             rc = lf_error_set(err, LF_EDATA, "the model's Jacobian at the given parameters is "
                                              "not finite");
             goto done;
         }
-        bw.rank0 = dg_gs_orth(NULL, 0, bw.Q0, bw.n, bw.p0, GS_TOL_BASE, bw.R0, bw.keep0);
+        rc = lf_span_make(&bw.span0, J0, bw.n, bw.p0, NULL, GS_TOL_BASE);
+        free(J0);
+        if (rc != 0) {
+            rc = lf_error_set(err, LF_EINTERNAL, "out of memory");
+            goto done;
+        }
     }
     for (j = 0; j < DG_MAXP; j++)
         if (j >= m0->np)
@@ -944,7 +918,7 @@ done:
             free(cw[c].dF);
         }
     free(cw);
-    free(bw.Q0);
+    lf_span_free(&bw.span0);
     free(bw.r0);
     dg_fit_clear(&f0);
     return rc;

@@ -23,9 +23,12 @@
 #include <gsl/gsl_rng.h>
 
 #include "diagnose/priv.h"
+#include "objective/span.h"
 #include "lugrefit/replay.h"
 
 #define BOOT 16
+/* a Jacobian column this close to the others is dropped from the span */
+#define FLOOR_SPAN_TOL 1e-7
 
 static int cmp_double(const void *a, const void *b)
 {
@@ -39,15 +42,16 @@ int dg_transducer_floor(lf_diagnosis *d, const lf_history *h, const lf_model *m,
 {
     double quantum = st->quantum, white = st->white, sum = 0.0, noise = d->noise_estimate, *Fk = NULL;
     double ek[BOOT];
-    double *Q = NULL, *r = NULL, R[DG_MAXP * DG_MAXP], g[DG_MAXP];
-    unsigned char keep[DG_MAXP];
-    size_t i, k, j, cnt = 0, row;
+    double *Q = NULL, *r = NULL;
+    lf_span span;
+    size_t i, k, cnt = 0, row;
     gsl_rng *rng = NULL;
     lf_history *hk = NULL;
     dg_fit f;
     int rc = LF_OK;
 
     memset(&f, 0, sizeof f);
+    memset(&span, 0, sizeof span);
     d->stroke_force_error = d->stroke_force_error_hi = NAN;
     d->transducer_floor = d->rms_over_floor = NAN;
     if (!(h->smooth_width > 0.0) || h->v_meas || !(isfinite(noise) && noise > 0.0))
@@ -73,8 +77,10 @@ int dg_transducer_floor(lf_diagnosis *d, const lf_history *h, const lf_model *m,
         /* the directions a refit absorbs */
         if (f.nfree && dg_fit_jacobian(&f, theta, 0, Q) != 0)
             goto done; /* no estimate */
-        if (f.nfree)
-            dg_gs_orth(NULL, 0, Q, f.n, f.nfree, 1e-7, R, keep);
+        if (f.nfree && lf_span_make(&span, Q, f.n, f.nfree, NULL, FLOOR_SPAN_TOL) != 0) {
+            rc = lf_error_set(err, LF_EINTERNAL, "out of memory");
+            goto done;
+        }
         gsl_rng_set(rng, 20240607UL);
         for (k = 0; k < BOOT; k++) {
             double off = gsl_rng_uniform(rng), ss;
@@ -92,11 +98,7 @@ int dg_transducer_floor(lf_diagnosis *d, const lf_history *h, const lf_model *m,
                     ss += r[row] * r[row];
                     row++;
                 }
-            if (f.nfree) {
-                dg_gs_project(Q, f.n, f.nfree, keep, r, g);
-                for (j = 0; j < f.nfree; j++)
-                    ss -= g[j] * g[j];
-            }
+            ss -= lf_span_project(&span, r, NULL);
             ss = fmax(ss, 0.0);
             sum += ss;
             cnt += row;
@@ -134,6 +136,7 @@ int dg_transducer_floor(lf_diagnosis *d, const lf_history *h, const lf_model *m,
         }
 done:
     dg_fit_clear(&f);
+    lf_span_free(&span);
     free(Q);
     free(r);
     gsl_rng_free(rng);

@@ -13,33 +13,29 @@
 
 /* ---- refit.c: a quick bounded least-squares refit ----------------------
  *
- * The free parameters are mapped to u (log θ for positive parameters,
- * θ/scale otherwise), the residuals are f − F over the counted samples,
- * the Jacobian comes from lf_replay_jacobian (plain lugre) or from central
- * differences in u (one-sided at a bound), the columns evaluated in
- * parallel (OpenMP).  Levenberg–Marquardt is Ceres' (fit/lsq.h) with a
- * loose tolerance: the diagnosis needs SSR to ~1e-7 relative, not 1e-12. */
+ * The objective (lugrefit/objective.h) over the one history: its map (log
+ * θ for positive parameters, θ/scale otherwise), residuals f − F over the
+ * counted samples, its Jacobian (analytic, or central differences for a
+ * plugin without derivative hooks).  The bounds: each parameter's own,
+ * and for the base parameters fitted in log space a factor 1e3 either
+ * side of the parameters diagnosed.  The refit is the Ceres fitter type
+ * (fit.h) with a looser tolerance: the diagnosis needs sums of squares to
+ * ~1e-7 relative, not 1e-12. */
 typedef struct dg_fit {
     const lf_model *m;
     const lf_history *h;
+    struct lf_objective *o;
     size_t n;                 /* counted samples */
     size_t nfree;
-    int idx[DG_MAXP];         /* model index of free variable k */
-    int logp[DG_MAXP];
-    double scale[DG_MAXP];
     double lo[DG_MAXP], hi[DG_MAXP]; /* bounds in u */
-    double theta[DG_MAXP];    /* the full vector (fixed values kept) */
     double *F;                /* h->n scratch */
-    double *dF;               /* h->n × np scratch (analytic Jacobian) */
-    double *fd;               /* nthreads × 2 × h->n scratch (finite differences) */
-    int nthreads;
-    size_t evals;
+    double *J;                /* n × nfree scratch (the objective's Jacobian) */
+    size_t evals;             /* Jacobians evaluated by the refits */
 } dg_fit;
 
 /* Sets up the map around theta (m->np values): parameter j is free unless
- * fixed[j] (fixed may be NULL).  Bounds: the parameter's own, and for the
- * base parameters in log space a factor 1e3 either side of theta.  Returns
- * LF_OK or LF_EINTERNAL (out of memory). */
+ * fixed[j] (fixed may be NULL).  Returns LF_OK or LF_EINTERNAL (out of
+ * memory). */
 int dg_fit_init(dg_fit *c, const lf_model *m, const lf_history *h, const double *theta,
                 const unsigned char *fixed, lf_error *err);
 void dg_fit_clear(dg_fit *c);
@@ -54,33 +50,14 @@ int dg_force(const lf_model *m, const lf_history *h, const double *theta, double
 
 /* The Jacobian of the model force with respect to the free u at theta:
  * cols[k*n + i] = ∂F_i/∂u_k over the counted samples i (column-major,
- * n = c->n).  Columns `first`..nfree-1 only (first = 0: all).  0 ok. */
+ * n = c->n).  Columns `first`..nfree-1 are written.  0 ok. */
 int dg_fit_jacobian(dg_fit *c, const double *theta, size_t first, double *cols);
 
-/* Levenberg–Marquardt from theta (in/out: the best point found, always at
- * least as good as the start).  *ssr: its SSR.  max_iter iterations.
- * Returns LF_OK unless nothing could be evaluated. */
+/* The refit from theta (in/out: the best point found, always at least as
+ * good as the start).  *ssr: its SSR.  max_iter iterations at most.
+ * Returns LF_OK unless the start cannot be replayed (LF_EDATA) or the
+ * solver cannot run (LF_EINTERNAL). */
 int dg_fit_run(dg_fit *c, double *theta, int max_iter, double *ssr, lf_error *err);
-
-/* ---- linalg.c: small dense linear algebra ------------------------------ */
-
-/* Orthonormalises the p columns of A (n × p, column-major, overwritten by
- * Q) against the nb orthonormal columns of B (may be NULL) and among
- * themselves: modified Gram–Schmidt, two passes.  Column j is dropped
- * (Q_j = 0, keep[j] = 0) when less than tol of its norm is left.  R
- * (p × p, R[i*p + j]) is the upper-triangular factor of the part of A
- * outside B.  Returns the rank. */
-size_t dg_gs_orth(const double *B, size_t nb, double *A, size_t n, size_t p, double tol,
-                  double *R, unsigned char *keep);
-/* g = Qᵀy (0 for dropped columns). */
-void dg_gs_project(const double *Q, size_t n, size_t p, const unsigned char *keep,
-                   const double *y, double *g);
-/* Solves R·β = g over the kept columns (β = 0 for dropped ones). */
-void dg_gs_solve(const double *R, size_t p, const unsigned char *keep, const double *g,
-                 double *beta);
-/* One-sided Jacobi SVD of the p × p row-major W: W = U·diag(sigma)·Vᵀ; W is
- * overwritten by U·diag(sigma). */
-void dg_svd_small(double *W, size_t p, double *sigma, double *V);
 
 /* What the raw stroke's record error is made of (analysed once per
  * diagnosis: the stroke-quality analysis is not cheap): ok = 0 when it

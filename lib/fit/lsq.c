@@ -1,10 +1,13 @@
 /* lugrefit — the bounded least-squares problem: default options. */
 #include "fit/lsq.h"
 
+#include <string.h>
+
 void lf_lsq_default_options(lf_lsq_options *opt)
 {
     if (!opt)
         return;
+    memset(opt, 0, sizeof *opt);
     opt->max_iterations = 200;
     opt->function_tolerance = 1e-12;
     opt->gradient_tolerance = 1e-14;

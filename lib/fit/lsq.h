@@ -12,6 +12,7 @@
 
 #include <stddef.h>
 
+#include "lugrefit/fit.h"
 #include "lugrefit/status.h"
 
 #ifdef __cplusplus
@@ -33,27 +34,13 @@ typedef struct lf_lsq_problem {
     void *ctx;            /* passed to eval */
 } lf_lsq_problem;
 
-typedef struct lf_lsq_options {
-    int max_iterations;       /* default 200 */
-    double function_tolerance;/* relative cost change, default 1e-12 */
-    double gradient_tolerance;/* default 1e-14 */
-    double parameter_tolerance;/* relative step, default 1e-10 */
-    int max_evaluations;      /* NLopt: cost evaluations, default 20000 */
-    double max_seconds;       /* 0 = no limit */
-    int threads;              /* Ceres threads, default 1 */
-} lf_lsq_options;
+/* The solver options and summary are the fitter types' (fit.h): a
+ * backend ignores what it has no counterpart for (see each backend). */
+typedef lf_fitter_options lf_lsq_options;
+typedef lf_fitter_summary lf_lsq_summary;
 
+/* lf_fitter_default_options. */
 void lf_lsq_default_options(lf_lsq_options *opt);
-
-typedef struct lf_lsq_summary {
-    int converged;            /* 1 when a convergence criterion was met */
-    int iterations;
-    int evaluations;          /* residual evaluations */
-    int jacobian_evaluations;
-    double initial_cost;      /* ½ Σ r² at the start */
-    double final_cost;        /* ½ Σ r² at the returned u */
-    char message[256];        /* why it stopped, in the backend's words */
-} lf_lsq_summary;
 
 /* Levenberg–Marquardt (Ceres, trust region, dense QR, analytic Jacobian
  * from eval).  u: in = start (inside the bounds), out = solution.

@@ -73,3 +73,18 @@ int lf_replay_vp_sums_opt(const lf_model *m, const double *p, const lf_history *
     return isfinite(sums[5]) ? LF_OK
                              : lf_error_set(err, LF_EINTERNAL, "non-finite sums in the replay");
 }
+
+int lf_replay_sensitivities(const lf_model *m, const double *p, const lf_history *h,
+                            const lf_replay_options *opt, double *force, double *dF,
+                            lf_error *err)
+{
+    char why[192];
+    if (!m || !p || !h || !force || !dF)
+        return lf_error_set(err, LF_EINTERNAL, "lf_replay_sensitivities: NULL argument");
+    if (!lf_model_has_sensitivities(m, why, sizeof why))
+        return lf_error_set(err, LF_EUSAGE, "model '%s': %s", m->name, why);
+    if (m->n_effects)
+        return lf_error_set(err, LF_EUSAGE, "model '%s': the sensitivities of effects are not "
+                                            "implemented", m->name);
+    return lf_replay_jacobian_opt(m, p, h, opt, force, dF, err);
+}

@@ -27,16 +27,25 @@
  *      would pin it; when the data reject the alternative that is said
  *      once; when they prefer it, a warning says to refit with it.
  *
- * Fitter backends are type objects (GSL style): lf_fitter_grid,
- * lf_fitter_ceres, lf_fitter_nlopt; `--method auto` is grid → ceres.
+ * The objective (residuals, sums of squares, the Jacobian, the parameter
+ * map) is lib/objective's (objective.h); the solvers are fitter types
+ * below, a table of functions every fit goes through: `fit`, `fit
+ * --profile`, joint fits and the diagnosis's refits.
+ *
+ * Thread safety.  lf_fit and lf_fit_profile share no state between calls:
+ * concurrent calls on different results are safe (the histories and the
+ * model are only read).  The grid stage runs its points in parallel
+ * (OpenMP) inside one call.
  */
 #ifndef LUGREFIT_FIT_H
 #define LUGREFIT_FIT_H
 
 #include <stddef.h>
 
+#include "lugrefit/export.h"
 #include "lugrefit/history.h"
 #include "lugrefit/model.h"
+#include "lugrefit/objective.h"
 #include "lugrefit/params.h"
 #include "lugrefit/status.h"
 
@@ -44,14 +53,79 @@
 extern "C" {
 #endif
 
+/* ---- fitter types ------------------------------------------------------------
+ *
+ * A fitter type (GSL style: a table of functions) minimises an objective
+ * over its free coordinates u, from a start (local types) or over the
+ * bounds (global ones).  The types: "ceres" (Levenberg–Marquardt, trust
+ * region, dense QR, the objective's Jacobian), "nlopt" (any NLopt
+ * algorithm on the SSR, the variant after a colon: "nlopt:LN_BOBYQA"),
+ * "grid" (the variable-projection grid of the base model: a log lattice
+ * over σ0 × vs × Fs/Fc with Fc at the data's sliding level and σ1, σ2
+ * solved in closed form at every point; global). */
+
+/* Report progress (done of total); a non-zero return cancels the run
+ * (LF_EINTERNAL "cancelled"). */
+typedef int (*lf_fitter_progress_fn)(void *ctx, size_t done, size_t total);
+
+#define LF_FITTER_MAX_STARTS 16 /* distinct points a global type reports, at most */
+
+typedef struct lf_fitter_options {
+    int max_iterations;         /* default 200 */
+    double function_tolerance;  /* relative cost change, default 1e-12 */
+    double gradient_tolerance;  /* default 1e-14 */
+    double parameter_tolerance; /* relative step, default 1e-10 */
+    int max_evaluations;        /* NLopt: cost evaluations, default 20000 */
+    double max_seconds;         /* 0 = no limit */
+    int threads;                /* Ceres' linear algebra threads, default 1 */
+    const char *variant;        /* nlopt: the algorithm ("LN_BOBYQA"); NULL otherwise */
+    lf_fitter_progress_fn progress; /* may be NULL */
+    void *progress_ctx;
+} lf_fitter_options;
+
+typedef struct lf_fitter_summary {
+    int converged;            /* a convergence criterion was met */
+    int iterations;
+    int evaluations;          /* residual evaluations */
+    int jacobian_evaluations;
+    double initial_cost;      /* ½ Σ r² at the start */
+    double final_cost;        /* ½ Σ r² at the returned u */
+    char message[256];        /* why it stopped, in the backend's words */
+    /* a global type: further distinct good points, best first (u), their
+     * ½ Σ r², and their number (the first is the returned u) */
+    size_t nstarts;
+    double starts[LF_FITTER_MAX_STARTS][LF_MODEL_MAX_PARAMS];
+    double start_cost[LF_FITTER_MAX_STARTS];
+} lf_fitter_summary;
+
 typedef struct lf_fitter_type {
     const char *name;    /* "grid", "ceres", "nlopt" */
     const char *summary; /* one line; static */
+    int global;          /* 1: needs no start (searches the bounds) */
+    int needs_variant;   /* 1: the method must name one ("nlopt:ALG") */
+    /* Minimises o from u (in: the start, inside the bounds; out: the best
+     * point found).  LF_OK when the solver ran (see s->converged),
+     * LF_EUSAGE for unusable options or start, LF_EINTERNAL when it could
+     * not run or the objective failed fatally. */
+    int (*minimise)(lf_objective *o, const lf_fitter_options *opt, double *u,
+                    lf_fitter_summary *s, lf_error *err);
 } lf_fitter_type;
 
-extern const lf_fitter_type *const lf_fitter_grid;
-extern const lf_fitter_type *const lf_fitter_ceres;
-extern const lf_fitter_type *const lf_fitter_nlopt;
+LF_API extern const lf_fitter_type *const lf_fitter_grid;
+LF_API extern const lf_fitter_type *const lf_fitter_ceres;
+LF_API extern const lf_fitter_type *const lf_fitter_nlopt;
+
+/* The defaults above.  opt must not be NULL. */
+LF_API void lf_fitter_default_options(lf_fitter_options *opt);
+
+/* The fitter types, in table order (i < lf_fitter_count()), NULL past the end. */
+LF_API size_t lf_fitter_count(void);
+LF_API const lf_fitter_type *lf_fitter_get(size_t i);
+
+/* "NAME" or "NAME:VARIANT" -> the type, *variant (may be NULL) pointing
+ * into method after the colon (NULL without one).  NULL for an unknown
+ * name or a variant missing or given where the type takes none. */
+LF_API const lf_fitter_type *lf_fitter_find(const char *method, const char **variant);
 
 typedef struct lf_fit_options {
     /* "auto" (grid → ceres), "grid", "ceres", "nlopt:ALGORITHM" (e.g.
@@ -76,10 +150,13 @@ typedef struct lf_fit_options {
      * non-zero return cancels (LF_EINTERNAL "cancelled").  May be NULL. */
     int (*progress)(void *ctx, size_t done, size_t total);
     void *progress_ctx;
+    /* A weight per history (nh values > 0, not owned): the residuals of
+     * history f count √w_f times (objective.h); NULL = 1 each. */
+    const double *weights;
 } lf_fit_options;
 
 /* Fills *opt with the defaults (auto, no start, nothing fixed, data bounds). */
-void lf_fit_default_options(lf_fit_options *opt);
+LF_API void lf_fit_default_options(lf_fit_options *opt);
 
 typedef struct lf_fit_result {
     lf_paramset *params;      /* owned: values, stderr, ci95, identifiable, fixed, fit */
@@ -98,6 +175,8 @@ typedef struct lf_fit_result {
     char warnings[2048];      /* plain sentences, "" if none */
     char method[64];          /* what ran, e.g. "grid+ceres" */
     char solver_message[256]; /* the local solver's last word on the returned point */
+    char jacobian[192];       /* how the Jacobian was computed: "analytic (forward
+                                 sensitivities)" or "central differences" and why */
     int converged;            /* local stage met a convergence criterion */
     size_t grid_points, evaluations, iterations;
     double seconds;
@@ -118,23 +197,23 @@ typedef struct lf_fit_result {
  * LF_EDATA (unusable data), LF_EINTERNAL (the solver failed, did not
  * converge, or produced NaN — the message says why).  A result that ends
  * on a bound is returned with LF_OK and says so in warnings/at_bound. */
-int lf_fit(const lf_model *m, const lf_history *const *h, size_t nh, const lf_fit_options *opt,
+LF_API int lf_fit(const lf_model *m, const lf_history *const *h, size_t nh, const lf_fit_options *opt,
            lf_fit_result **out, lf_error *err);
 
 /* NULL is a no-op. */
-void lf_fit_result_free(lf_fit_result *r);
+LF_API void lf_fit_result_free(lf_fit_result *r);
 
 /* Profile of the SSR over parameter `name`, the other free parameters
  * re-optimised (warm-started along the grid).  values[k], k < npts: the
  * grid (log-spaced when log != 0), filled in; ssr[k]: the profiled SSR
  * (NaN where the refit failed).  base: the fit to start from. */
-int lf_fit_profile(const lf_model *m, const lf_history *const *h, size_t nh,
+LF_API int lf_fit_profile(const lf_model *m, const lf_history *const *h, size_t nh,
                    const lf_fit_result *base, const char *name, double lo, double hi,
                    size_t npts, int log, double *values, double *ssr, lf_error *err);
 
 /* A model-free estimate of the measured force's white-noise level [N],
  * from its fourth differences (var(d4) = 70σ²), robust to the signal. */
-double lf_force_noise_estimate(const lf_history *h);
+LF_API double lf_force_noise_estimate(const lf_history *h);
 
 #ifdef __cplusplus
 }

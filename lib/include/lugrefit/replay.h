@@ -33,6 +33,7 @@
 
 #include <stddef.h>
 
+#include "lugrefit/export.h"
 #include "lugrefit/history.h"
 #include "lugrefit/model.h"
 #include "lugrefit/status.h"
@@ -109,6 +110,17 @@ int lf_replay_jacobian(const lf_model *m, const double *p, const lf_history *h,
 int lf_replay_jacobian_opt(const lf_model *m, const double *p, const lf_history *h,
                            const lf_replay_options *opt, double *force, double *dF,
                            lf_error *err);
+
+/* Model force and its forward sensitivities for any model whose effects
+ * all supply the derivatives of their hooks (lf_model_has_sensitivities,
+ * effect.h): the base model and every built-in effect, in both
+ * between-sample models.  force: h->n values [N]; dF: row-major
+ * h->n × m->np, dF[i*np + j] = ∂F_i/∂p_j.  opt NULL = the defaults.
+ * LF_EUSAGE for a model without them, LF_EDATA for invalid parameters,
+ * LF_EINTERNAL for a non-finite force. */
+LF_API int lf_replay_sensitivities(const lf_model *m, const double *p, const lf_history *h,
+                                   const lf_replay_options *opt, double *force, double *dF,
+                                   lf_error *err);
 
 /* Variable projection: the force is linear in σ1 and σ2,
  *   F = σ0·z + σ1·w + σ2·v,  w = dz/dt,
