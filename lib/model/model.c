@@ -3,6 +3,7 @@
 
 #include <ctype.h>
 #include <math.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -205,4 +206,50 @@ double lf_lugre_g(const double *p, double v)
 {
     double r = v / p[LF_P_VS];
     return p[LF_P_FC] + (p[LF_P_FS] - p[LF_P_FC]) * exp(-r * r);
+}
+
+int lf_effect_has_derivatives(const lf_effect_type *e, const char **missing)
+{
+    const lf_effect_d d = lf_effect_d_of(e);
+    const char *miss = NULL;
+    if (e->post)
+        miss = "post";
+    else if (e->init && !d.init_d)
+        miss = "init";
+    else if (e->kinematics && !d.kinematics_d)
+        miss = "kinematics";
+    else if (e->level && !d.level_d)
+        miss = "level";
+    else if (e->viscous && !d.viscous_d)
+        miss = "viscous";
+    else if (e->output && !d.output_d)
+        miss = "output";
+    else if (e->update && !d.update_d)
+        miss = "update";
+    else if (lf_effect_lag_of(e) && !d.lag_d)
+        miss = "lag";
+    if (missing)
+        *missing = miss ? miss : "";
+    return miss == NULL;
+}
+
+int lf_model_has_sensitivities(const lf_model *m, char *why, size_t size)
+{
+    size_t k;
+    if (why && size)
+        why[0] = '\0';
+    for (k = 0; k < m->n_effects; k++) {
+        const lf_effect_type *e = m->etype[k];
+        const char *miss;
+        if (lf_effect_has_derivatives(e, &miss))
+            continue;
+        if (why && size)
+            snprintf(why, size,
+                     e->abi < 3 ? "effect '%s' was built for effect ABI %d, without the "
+                                  "derivatives of its hooks"
+                                : "effect '%s' (ABI %d) has no derivative of its '%s' hook",
+                     e->name, e->abi, miss);
+        return 0;
+    }
+    return 1;
 }

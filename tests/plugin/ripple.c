@@ -40,15 +40,36 @@ static int ripple_check(const double *p, lf_error *err)
     return LF_OK;
 }
 
-/* Step 3 of a replay step: scale this interval's friction levels. */
+/* Step 3 of a replay step: scale this interval's friction levels.  The
+ * derivative hook (ABI 3, optional) does the same and carries the
+ * tangents, so that fits use the exact Jacobian: with
+ *     k = 1 + A·sin(φ),  φ = 2π·x/λ,
+ *     ∂k = sin(φ)·∂A + A·cos(φ)·(2π/λ)·(∂x − x·∂λ/λ),
+ * A and λ being this effect's parameters 0 and 1 (directions tg->col and
+ * tg->col + 1), ∂x the element displacement's tangent. */
+static void ripple_level_d(const double *p, const double *state, const double *dstate,
+                           const lf_step_input *in, const lf_step_input_d *din,
+                           lf_step_level *lvl, lf_step_level_d *dlvl, const lf_tangent *tg)
+{
+    const double two_pi = 6.283185307179586, x = in->x_elem, lam = p[1];
+    const double phi = two_pi * x / lam, s = sin(phi), c = cos(phi);
+    double dk[LF_MODEL_MAX_PARAMS];
+    size_t j;
+    (void)state;
+    (void)dstate;
+    for (j = 0; j < tg->nd; j++) {
+        double dx = din->x_elem[j] - (j == tg->col + 1 ? x / lam : 0.0);
+        dk[j] = (j == tg->col ? s : 0.0) + p[0] * c * two_pi / lam * dx;
+    }
+    lf_step_level_scale(lvl, dlvl, 1.0 + p[0] * s, dk, tg);
+}
+
+/* The plain hook: the derivative hook with no directions. */
 static void ripple_level(const double *p, const double *state, const lf_step_input *in,
                          lf_step_level *lvl)
 {
-    const double two_pi = 6.283185307179586;
-    double k = 1.0 + p[0] * sin(two_pi * in->x_elem / p[1]);
-    (void)state;
-    lvl->Fc *= k;
-    lvl->Fs *= k;
+    static const lf_tangent values_only = {0, 0};
+    ripple_level_d(p, state, NULL, in, NULL, lvl, NULL, &values_only);
 }
 
 static const lf_effect_type ripple = {
@@ -63,6 +84,8 @@ static const lf_effect_type ripple = {
     ripple_level, NULL, NULL, NULL,    /* level, viscous, output, update */
     NULL,                              /* post */
     NULL, NULL,                        /* rates, lag (ABI 2) */
+    NULL, NULL, ripple_level_d,        /* init_d, kinematics_d, level_d (ABI 3) */
+    NULL, NULL, NULL, NULL,            /* viscous_d, output_d, update_d, lag_d */
 };
 
 /* The one symbol lugrefit looks for. */

@@ -47,6 +47,28 @@
  *      of interpolating the force series.
  * A plugin built for ABI 1 still loads; it simply has neither.
  *
+ * ABI 3 adds the derivatives of the hooks, for the exact Jacobian of a
+ * replay (forward sensitivities: lf_replay_sensitivities, replay.h).  A
+ * sensitivity replay carries beside every quantity q of a step its tangent
+ * dq: nd doubles, dq[j] = ∂q/∂θ_j for the nd directions (the model's
+ * parameters in table order, nd = m->np).  Each *_d hook does what its
+ * plain hook does AND propagates the tangents — in a sensitivity replay
+ * it is called instead of the plain hook, with the same values:
+ *   - for every quantity the hook writes, write its tangent from the
+ *     tangents of what it read (the chain rule), all nd of them;
+ *   - a quantity that depends on the effect's own parameter p[k] gets
+ *     its partial derivative added in direction tg->col + k;
+ *   - a state's tangent: dstate[k·nd + j] for state k;
+ *   - where the hook's result is piecewise (a clamp, a sign, a switch),
+ *     the derivative is the one of the branch taken.
+ * An effect may implement only the *_d hooks and make its plain hooks
+ * call them with tg->nd = 0 (and NULL tangents): the built-in catalogue
+ * does, so that a value and its derivative cannot drift apart.  A model
+ * whose effects all supply the *_d hook of every plain hook they have
+ * (and no `post`) replays with sensitivities (lf_model_has_sensitivities,
+ * model.h); any other model is fitted with central differences, and
+ * `fit` says so.
+ *
  * Every hook is optional (NULL = not used).  Hooks must be pure functions of
  * their arguments and the effect's own state (no globals, no I/O, no
  * printing) and must not fail: a parameter set they cannot use is rejected
@@ -64,7 +86,7 @@
 extern "C" {
 #endif
 
-#define LF_EFFECT_ABI 2           /* bumped when this interface changes */
+#define LF_EFFECT_ABI 3           /* bumped when this interface changes */
 #define LF_EFFECT_ABI_MIN 1       /* the oldest interface still accepted */
 #define LF_EFFECT_MAX_STATES 4
 
@@ -113,6 +135,33 @@ typedef struct lf_step_output {
                         at the end of the interval); 0 when it did not */
 } lf_step_output;
 
+/* ---- tangents (ABI 3) ------------------------------------------------ */
+
+/* Where an effect's derivatives go: nd directions, the first of its own
+ * parameters at direction col.  nd = 0: values only (the tangent
+ * pointers are then NULL). */
+typedef struct lf_tangent {
+    size_t nd;
+    size_t col;
+} lf_tangent;
+
+/* Tangents of the fields of lf_step_input (nd values each; t0 and volt
+ * have none: they do not depend on the parameters). */
+typedef struct lf_step_input_d {
+    double *t, *h, *x, *v, *a, *x_elem, *v_elem;
+} lf_step_input_d;
+
+/* Tangents of the fields of lf_step_level (engaged and stop_at_zero are
+ * switches: they have none). */
+typedef struct lf_step_level_d {
+    double *sigma0, *sigma1, *Fc, *Fs, *vs, *delta, *v_strib, *viscous;
+} lf_step_level_d;
+
+/* Tangents of the fields of lf_step_output. */
+typedef struct lf_step_output_d {
+    const double *friction, *z, *power, *crossing;
+} lf_step_output_d;
+
 typedef struct lf_effect_type {
     int abi;                    /* LF_EFFECT_ABI */
     const char *name;           /* e.g. "thermal"; used in model strings */
@@ -152,7 +201,85 @@ typedef struct lf_effect_type {
     /* Optional: the time [s] by which the measured force lags the model's
      * (negative: leads): the replay samples the model force at t − lag. */
     double (*lag)(const double *p);
+
+    /* ---- ABI 3 (read only when abi >= 3; see lf_effect_d_of) ---------- */
+    /* The hooks above with their derivatives (see the header comment);
+     * optional, each the counterpart of its plain hook. */
+    void (*init_d)(const double *p, double *state, double *dstate, const lf_step_input *first,
+                   const lf_step_input_d *dfirst, const lf_tangent *tg);
+    void (*kinematics_d)(const double *p, double *state, double *dstate, lf_step_input *in,
+                         lf_step_input_d *din, const lf_tangent *tg);
+    void (*level_d)(const double *p, const double *state, const double *dstate,
+                    const lf_step_input *in, const lf_step_input_d *din, lf_step_level *lvl,
+                    lf_step_level_d *dlvl, const lf_tangent *tg);
+    void (*viscous_d)(const double *p, const lf_step_input *in, const lf_step_input_d *din,
+                      lf_step_level *lvl, lf_step_level_d *dlvl, const lf_tangent *tg);
+    /* returns the force term; ADDS its tangent to dF (nd values) */
+    double (*output_d)(const double *p, const double *state, const double *dstate,
+                       const lf_step_input *in, const lf_step_input_d *din, double *dF,
+                       const lf_tangent *tg);
+    void (*update_d)(const double *p, double *state, double *dstate, const lf_step_input *in,
+                     const lf_step_input_d *din, const lf_step_output *out,
+                     const lf_step_output_d *dout, const lf_tangent *tg);
+    /* returns the lag; dlag: this effect's np values ∂lag/∂p[k] */
+    double (*lag_d)(const double *p, double *dlag);
 } lf_effect_type;
+
+/* The ABI-3 part of an effect type: its derivative hooks, or NULL for an
+ * older type (whose object is shorter).  e must not be NULL. */
+typedef struct lf_effect_d {
+    void (*init_d)(const double *, double *, double *, const lf_step_input *,
+                   const lf_step_input_d *, const lf_tangent *);
+    void (*kinematics_d)(const double *, double *, double *, lf_step_input *, lf_step_input_d *,
+                         const lf_tangent *);
+    void (*level_d)(const double *, const double *, const double *, const lf_step_input *,
+                    const lf_step_input_d *, lf_step_level *, lf_step_level_d *,
+                    const lf_tangent *);
+    void (*viscous_d)(const double *, const lf_step_input *, const lf_step_input_d *,
+                      lf_step_level *, lf_step_level_d *, const lf_tangent *);
+    double (*output_d)(const double *, const double *, const double *, const lf_step_input *,
+                       const lf_step_input_d *, double *, const lf_tangent *);
+    void (*update_d)(const double *, double *, double *, const lf_step_input *,
+                     const lf_step_input_d *, const lf_step_output *, const lf_step_output_d *,
+                     const lf_tangent *);
+    double (*lag_d)(const double *, double *);
+} lf_effect_d;
+
+static inline lf_effect_d lf_effect_d_of(const lf_effect_type *e)
+{
+    lf_effect_d d = {NULL, NULL, NULL, NULL, NULL, NULL, NULL};
+    if (e->abi >= 3) {
+        d.init_d = e->init_d;
+        d.kinematics_d = e->kinematics_d;
+        d.level_d = e->level_d;
+        d.viscous_d = e->viscous_d;
+        d.output_d = e->output_d;
+        d.update_d = e->update_d;
+        d.lag_d = e->lag_d;
+    }
+    return d;
+}
+
+/* The common step of a level hook: Fc and Fs times k (the level's factor),
+ * with dk (nd values, may be NULL when tg->nd = 0) its tangent:
+ * dFc ← k·dFc + Fc·dk, likewise Fs. */
+static inline void lf_step_level_scale(lf_step_level *lvl, lf_step_level_d *dlvl, double k,
+                                       const double *dk, const lf_tangent *tg)
+{
+    size_t j;
+    for (j = 0; j < tg->nd; j++) {
+        dlvl->Fc[j] = k * dlvl->Fc[j] + lvl->Fc * dk[j];
+        dlvl->Fs[j] = k * dlvl->Fs[j] + lvl->Fs * dk[j];
+    }
+    lvl->Fc *= k;
+    lvl->Fs *= k;
+}
+
+/* Whether effect type e supplies the derivative of every plain hook it
+ * has (and has no `post`, whose whole-series transform has none):
+ * *missing (may be NULL) names the first hook without one.  e must not
+ * be NULL. */
+int lf_effect_has_derivatives(const lf_effect_type *e, const char **missing);
 
 /* The ABI-2 hooks of an effect, NULL for an ABI-1 type (whose object is
  * shorter).  e must not be NULL. */

@@ -73,6 +73,13 @@ void lf_model_typical(const lf_model *m, double *p);
  * offending parameter.  Also runs each effect's own check. */
 int lf_model_check(const lf_model *m, const double *p, lf_error *err);
 
+/* Whether a replay of model m can give its forward sensitivities
+ * (lf_replay_sensitivities, replay.h): every effect supplies the
+ * derivatives of its hooks (effect.h, ABI 3).  When not, a sentence naming
+ * the first effect that does not goes into why (size bytes; may be NULL).
+ * m must not be NULL. */
+int lf_model_has_sensitivities(const lf_model *m, char *why, size_t size);
+
 /* The LuGre Stribeck curve g(v) [N] for base parameters p (SI). */
 double lf_lugre_g(const double *p, double v);
 

@@ -10,13 +10,26 @@ static const lf_param_info params[] = {
      "relative level difference: Fc, Fs x (1 + asym) for v > 0, x (1 - asym) for v < 0"},
 };
 
+/* k = 1 ± asym by the element's direction (1 at rest): ∂k/∂asym = ±1 */
+static void level_d(const double *p, const double *state, const double *dstate,
+                    const lf_step_input *in, const lf_step_input_d *din, lf_step_level *lvl,
+                    lf_step_level_d *dlvl, const lf_tangent *tg)
+{
+    const double sg = in->v_elem > 0.0 ? 1.0 : (in->v_elem < 0.0 ? -1.0 : 0.0);
+    double dk[LF_MODEL_MAX_PARAMS];
+    size_t j;
+    (void)state;
+    (void)dstate;
+    (void)din;
+    for (j = 0; j < tg->nd; j++)
+        dk[j] = j == tg->col ? sg : 0.0;
+    lf_step_level_scale(lvl, dlvl, 1.0 + sg * p[0], dk, tg);
+}
+
 static void level(const double *p, const double *state, const lf_step_input *in,
                   lf_step_level *lvl)
 {
-    double k = in->v_elem > 0.0 ? 1.0 + p[0] : (in->v_elem < 0.0 ? 1.0 - p[0] : 1.0);
-    (void)state;
-    lvl->Fc *= k;
-    lvl->Fs *= k;
+    level_d(p, state, NULL, in, NULL, lvl, NULL, &lf_values_only);
 }
 
 const lf_effect_type lf_effect_asymmetry = {
@@ -29,4 +42,5 @@ const lf_effect_type lf_effect_asymmetry = {
     1, params, 0,
     NULL, NULL, NULL, level, NULL, NULL, NULL, NULL,
     NULL, NULL, /* rates, lag */
+    NULL, NULL, level_d, NULL, NULL, NULL, NULL, /* the derivatives */
 };

@@ -16,7 +16,12 @@
  *
  * States: [0] engaged (1/0), [1] stroke where the connection went slack,
  * [2] direction of motion then (±1).
- * gap = 0: every hook returns at once — the base model exactly. */
+ * gap = 0: every hook returns at once — the base model exactly.
+ *
+ * Derivatives: the slack point moves with the crossing instant the engine
+ * reports (its tangent in lf_step_output_d.crossing), the return of
+ * contact with the gap and the slack point; the engaged flag and the
+ * direction are switches (no tangent). */
 #include <math.h>
 
 #include "model/effects/catalogue.h"
@@ -26,18 +31,26 @@ static const lf_param_info params[] = {
      "clearance the stroke crosses, at zero force, after the element unloads at a reversal"},
 };
 
-static void init(const double *p, double *state, const lf_step_input *first)
+static void init_d(const double *p, double *state, double *dstate, const lf_step_input *first,
+                   const lf_step_input_d *dfirst, const lf_tangent *tg)
 {
+    size_t j;
     (void)p;
     (void)first;
+    (void)dfirst;
     state[0] = 1.0;
     state[1] = 0.0;
     state[2] = 0.0;
+    for (j = 0; j < 3 * tg->nd; j++)
+        dstate[j] = 0.0;
 }
 
-static void kinematics(const double *p, double *state, lf_step_input *in)
+static void kinematics_d(const double *p, double *state, double *dstate, lf_step_input *in,
+                         lf_step_input_d *din, const lf_tangent *tg)
 {
+    const double *ds1 = dstate ? dstate + tg->nd : NULL;
     double s;
+    size_t j;
     if (p[0] == 0.0 || state[0] != 0.0)
         return;
     /* slack: how far past the slack point, in the direction of motion then */
@@ -46,18 +59,32 @@ static void kinematics(const double *p, double *state, lf_step_input *in)
         /* contact again within this interval: the element moves only by the
          * stroke beyond the contact point (sub-sample exact, so the force is
          * continuous in gap) */
-        double beyond = s >= p[0] ? s - p[0] : s;
+        const int far = s >= p[0];
+        const double beyond = far ? s - p[0] : s;
+        for (j = 0; j < tg->nd; j++) {
+            const double dbeyond =
+                (din->x[j] - ds1[j]) * state[2] - (far && j == tg->col ? 1.0 : 0.0);
+            din->v_elem[j] =
+                state[2] * (dbeyond / in->h - beyond * din->h[j] / (in->h * in->h));
+        }
         state[0] = 1.0;
         in->v_elem = state[2] * beyond / in->h;
         return;
     }
     in->v_elem = 0.0;
+    for (j = 0; j < tg->nd; j++)
+        din->v_elem[j] = 0.0;
 }
 
-static void level(const double *p, const double *state, const lf_step_input *in,
-                  lf_step_level *lvl)
+static void level_d(const double *p, const double *state, const double *dstate,
+                    const lf_step_input *in, const lf_step_input_d *din, lf_step_level *lvl,
+                    lf_step_level_d *dlvl, const lf_tangent *tg)
 {
     (void)in;
+    (void)dstate;
+    (void)din;
+    (void)dlvl;
+    (void)tg;
     if (p[0] == 0.0)
         return;
     if (state[0] == 0.0)
@@ -66,19 +93,48 @@ static void level(const double *p, const double *state, const lf_step_input *in,
         lvl->stop_at_zero = 1; /* go slack at the exact instant z reaches 0 */
 }
 
-static void update(const double *p, double *state, const lf_step_input *in,
-                   const lf_step_output *out)
+/* the slack point x0 + c·(x − x0), x0 = x − v·h the interval's start */
+static void update_d(const double *p, double *state, double *dstate, const lf_step_input *in,
+                     const lf_step_input_d *din, const lf_step_output *out,
+                     const lf_step_output_d *dout, const lf_tangent *tg)
 {
-    double x0;
-    if (p[0] == 0.0 || state[0] == 0.0 || !(out->crossing > 0.0))
+    const double c = out->crossing, x0 = in->x - in->v * in->h;
+    double *ds1 = dstate ? dstate + tg->nd : NULL;
+    size_t j;
+    if (p[0] == 0.0 || state[0] == 0.0 || !(c > 0.0))
         return;
     /* the bristles unloaded to zero at this fraction of the interval (the
      * engine stopped z there): the connection goes slack at that point of
      * the stroke, continuous in every parameter */
-    x0 = in->x - in->v * in->h;
+    for (j = 0; j < tg->nd; j++) {
+        const double dx0 = din->x[j] - din->v[j] * in->h - in->v * din->h[j];
+        ds1[j] = dx0 + dout->crossing[j] * (in->x - x0) + c * (din->x[j] - dx0);
+    }
     state[0] = 0.0;
-    state[1] = x0 + out->crossing * (in->x - x0);
+    state[1] = x0 + c * (in->x - x0);
     state[2] = in->v_elem > 0.0 ? 1.0 : -1.0;
+}
+
+static void init(const double *p, double *state, const lf_step_input *first)
+{
+    init_d(p, state, NULL, first, NULL, &lf_values_only);
+}
+
+static void kinematics(const double *p, double *state, lf_step_input *in)
+{
+    kinematics_d(p, state, NULL, in, NULL, &lf_values_only);
+}
+
+static void level(const double *p, const double *state, const lf_step_input *in,
+                  lf_step_level *lvl)
+{
+    level_d(p, state, NULL, in, NULL, lvl, NULL, &lf_values_only);
+}
+
+static void update(const double *p, double *state, const lf_step_input *in,
+                   const lf_step_output *out)
+{
+    update_d(p, state, NULL, in, NULL, out, NULL, &lf_values_only);
 }
 
 const lf_effect_type lf_effect_backlash = {
@@ -93,4 +149,5 @@ const lf_effect_type lf_effect_backlash = {
     1, params, 3,
     NULL, init, kinematics, level, NULL, NULL, update, NULL,
     NULL, NULL, /* rates, lag */
+    init_d, kinematics_d, level_d, NULL, NULL, update_d, NULL, /* the derivatives */
 };

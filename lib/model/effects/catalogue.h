@@ -1,5 +1,5 @@
 /* lugrefit — private: the built-in effects catalogue, in the order of the
- * SPEC §3 table.  Each effect is one file in lib/model/effects/ defining
+ * README's effect table.  Each effect is one file in lib/model/effects/ defining
  * `const lf_effect_type lf_effect_<id>`; add it here to register it. */
 #ifndef LF_EFFECTS_CATALOGUE_H
 #define LF_EFFECTS_CATALOGUE_H
@@ -19,6 +19,11 @@
     X(inertia)                 \
     X(sigma1_velocity)         \
     X(backlash)
+
+/* The built-in effects implement only the derivative hooks (effect.h, ABI
+ * 3); their plain hooks call them with no directions, so that a value and
+ * its derivative come from the same lines. */
+static const lf_tangent lf_values_only = {0, 0};
 
 #define LF_EFFECT_DECLARE_(id) extern const lf_effect_type lf_effect_##id;
 LF_EFFECT_CATALOGUE(LF_EFFECT_DECLARE_)

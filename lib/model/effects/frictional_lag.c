@@ -19,32 +19,85 @@ static const lf_param_info params[] = {
      "time constant of the lagged velocity the Stribeck curve follows"},
 };
 
-static void init(const double *p, double *state, const lf_step_input *first)
+static void init_d(const double *p, double *state, double *dstate, const lf_step_input *first,
+                   const lf_step_input_d *dfirst, const lf_tangent *tg)
 {
+    size_t j;
     (void)p;
     state[0] = first->v_elem;
+    for (j = 0; j < tg->nd; j++)
+        dstate[j] = dfirst->v_elem[j];
+}
+
+/* φ(x) = (1 − e^{−x})/x and φ'(x), accurate for small x (x -> 0: a probe
+ * at an instant) */
+static double phi(double x, double *dphi)
+{
+    *dphi = x > 1e-4 ? (exp(-x) * (1.0 + x) - 1.0) / (x * x) : -0.5 + x * (1.0 / 3.0 - x / 8.0);
+    return x > 1e-12 ? -expm1(-x) / x : 1.0 - 0.5 * x;
+}
+
+/* The mean of the lagged velocity over the interval (the input held):
+ * v_strib = v + (v_l − v)·φ(h/tau);  a probe (h → 0): v_l itself. */
+static void level_d(const double *p, const double *state, const double *dstate,
+                    const lf_step_input *in, const lf_step_input_d *din, lf_step_level *lvl,
+                    lf_step_level_d *dlvl, const lf_tangent *tg)
+{
+    const double v = in->v_elem, tau = p[0];
+    double x, f, df;
+    size_t j;
+    if (tau == 0.0)
+        return;
+    x = in->h / tau;
+    f = phi(x, &df);
+    for (j = 0; j < tg->nd; j++) {
+        const double dx = din->h[j] / tau - (j == tg->col ? x / tau : 0.0);
+        dlvl->v_strib[j] = din->v_elem[j] + (dstate[j] - din->v_elem[j]) * f +
+                           (state[0] - v) * df * dx;
+    }
+    lvl->v_strib = v + (state[0] - v) * f;
+}
+
+/* v_l ← v + (v_l − v)·e, e = exp(−h/tau): ∂e = e·(h·∂tau/tau² − ∂h/tau) */
+static void update_d(const double *p, double *state, double *dstate, const lf_step_input *in,
+                     const lf_step_input_d *din, const lf_step_output *out,
+                     const lf_step_output_d *dout, const lf_tangent *tg)
+{
+    const double v = in->v_elem, tau = p[0];
+    double e;
+    size_t j;
+    (void)out;
+    (void)dout;
+    if (tau == 0.0) {
+        state[0] = v;
+        for (j = 0; j < tg->nd; j++)
+            dstate[j] = din->v_elem[j];
+        return;
+    }
+    e = exp(-in->h / tau);
+    for (j = 0; j < tg->nd; j++) {
+        const double dtau = j == tg->col ? 1.0 : 0.0;
+        const double de = e * (in->h * dtau / (tau * tau) - din->h[j] / tau);
+        dstate[j] = din->v_elem[j] + (dstate[j] - din->v_elem[j]) * e + (state[0] - v) * de;
+    }
+    state[0] = v + (state[0] - v) * e;
+}
+
+static void init(const double *p, double *state, const lf_step_input *first)
+{
+    init_d(p, state, NULL, first, NULL, &lf_values_only);
 }
 
 static void level(const double *p, const double *state, const lf_step_input *in,
                   lf_step_level *lvl)
 {
-    double v = in->v_elem, x;
-    if (p[0] == 0.0)
-        return;
-    x = in->h / p[0];
-    /* x -> 0 (a probe at an instant): the lagged velocity itself */
-    lvl->v_strib = v + (state[0] - v) * (x > 1e-12 ? -expm1(-x) / x : 1.0 - 0.5 * x);
+    level_d(p, state, NULL, in, NULL, lvl, NULL, &lf_values_only);
 }
 
 static void update(const double *p, double *state, const lf_step_input *in,
                    const lf_step_output *out)
 {
-    double v = in->v_elem;
-    (void)out;
-    if (p[0] == 0.0)
-        state[0] = v;
-    else
-        state[0] = v + (state[0] - v) * exp(-in->h / p[0]);
+    update_d(p, state, NULL, in, NULL, out, NULL, &lf_values_only);
 }
 
 static void rates(const double *p, const double *state, const lf_step_input *in,
@@ -65,4 +118,5 @@ const lf_effect_type lf_effect_frictional_lag = {
     1, params, 1,
     NULL, init, NULL, level, NULL, NULL, update, NULL,
     rates, NULL,
+    init_d, NULL, level_d, NULL, NULL, update_d, NULL, /* the derivatives */
 };

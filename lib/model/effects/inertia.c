@@ -11,10 +11,21 @@ static const lf_param_info params[] = {
      "moving mass between the load cell and the friction surface: adds mass*a"},
 };
 
+static double output_d(const double *p, const double *state, const double *dstate,
+                       const lf_step_input *in, const lf_step_input_d *din, double *dF,
+                       const lf_tangent *tg)
+{
+    size_t j;
+    (void)state;
+    (void)dstate;
+    for (j = 0; j < tg->nd; j++)
+        dF[j] += p[0] * din->a[j] + (j == tg->col ? in->a : 0.0);
+    return p[0] * in->a;
+}
+
 static double output(const double *p, const double *state, const lf_step_input *in)
 {
-    (void)state;
-    return p[0] * in->a;
+    return output_d(p, state, NULL, in, NULL, NULL, &lf_values_only);
 }
 
 const lf_effect_type lf_effect_inertia = {
@@ -27,4 +38,5 @@ const lf_effect_type lf_effect_inertia = {
     1, params, 0,
     NULL, NULL, NULL, NULL, NULL, output, NULL, NULL,
     NULL, NULL, /* rates, lag */
+    NULL, NULL, NULL, NULL, output_d, NULL, NULL, /* the derivatives */
 };

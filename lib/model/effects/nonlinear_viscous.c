@@ -18,12 +18,32 @@ static const lf_param_info params[] = {
      "viscous exponent: F_visc = sigma2*v_ref*|v/v_ref|^alpha*sign(v), v_ref = 0.01 m/s"},
 };
 
+/* viscous ← viscous·r^(α−1), r = |v|/v_ref:
+ * ∂ = r^(α−1)·∂viscous + viscous·r^(α−1)·(ln r·∂α + (α−1)·∂r/r).
+ * At α = 1 the value is left as it is (exactly the base model), the
+ * derivative in α is still viscous·ln r. */
+static void viscous_d(const double *p, const lf_step_input *in, const lf_step_input_d *din,
+                      lf_step_level *lvl, lf_step_level_d *dlvl, const lf_tangent *tg)
+{
+    const double r = fabs(in->v_elem) / V_REF;
+    const double sg = in->v_elem > 0.0 ? 1.0 : -1.0;
+    double k, lnr;
+    size_t j;
+    if (r == 0.0)
+        return;
+    k = p[0] == 1.0 ? 1.0 : pow(r, p[0] - 1.0);
+    lnr = log(r);
+    for (j = 0; j < tg->nd; j++) {
+        double dr = sg * din->v_elem[j] / V_REF;
+        dlvl->viscous[j] = k * dlvl->viscous[j] +
+                           lvl->viscous * k * ((j == tg->col ? lnr : 0.0) + (p[0] - 1.0) * dr / r);
+    }
+    lvl->viscous *= k;
+}
+
 static void viscous(const double *p, const lf_step_input *in, lf_step_level *lvl)
 {
-    double r = fabs(in->v_elem) / V_REF;
-    if (p[0] == 1.0 || r == 0.0)
-        return;
-    lvl->viscous *= pow(r, p[0] - 1.0);
+    viscous_d(p, in, NULL, lvl, NULL, &lf_values_only);
 }
 
 const lf_effect_type lf_effect_nonlinear_viscous = {
@@ -36,4 +56,5 @@ const lf_effect_type lf_effect_nonlinear_viscous = {
     1, params, 0,
     NULL, NULL, NULL, NULL, viscous, NULL, NULL, NULL,
     NULL, NULL, /* rates, lag */
+    NULL, NULL, NULL, viscous_d, NULL, NULL, NULL, /* the derivatives */
 };

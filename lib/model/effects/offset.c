@@ -5,11 +5,22 @@ static const lf_param_info params[] = {
     {"F0", "N", -1e12, 1e12, 0.0, 500.0, 0, "constant force-sensor bias added to the measurement"},
 };
 
-static double output(const double *p, const double *state, const lf_step_input *in)
+static double output_d(const double *p, const double *state, const double *dstate,
+                       const lf_step_input *in, const lf_step_input_d *din, double *dF,
+                       const lf_tangent *tg)
 {
     (void)state;
+    (void)dstate;
     (void)in;
+    (void)din;
+    if (tg->nd)
+        dF[tg->col] += 1.0;
     return p[0];
+}
+
+static double output(const double *p, const double *state, const lf_step_input *in)
+{
+    return output_d(p, state, NULL, in, NULL, NULL, &lf_values_only);
 }
 
 const lf_effect_type lf_effect_offset = {
@@ -22,4 +33,5 @@ const lf_effect_type lf_effect_offset = {
     1, params, 0,
     NULL, NULL, NULL, NULL, NULL, output, NULL, NULL,
     NULL, NULL, /* rates, lag */
+    NULL, NULL, NULL, NULL, output_d, NULL, NULL, /* the derivatives */
 };

@@ -18,15 +18,29 @@ static const lf_param_info params[] = {
      "quadratic variation of the friction level along the stroke (rise towards both ends)"},
 };
 
+/* k = max(1 + pos1·x + pos2·x², 1e-3), x the element's displacement:
+ * ∂k = x·∂pos1 + x²·∂pos2 + (pos1 + 2·pos2·x)·∂x (0 where clamped) */
+static void level_d(const double *p, const double *state, const double *dstate,
+                    const lf_step_input *in, const lf_step_input_d *din, lf_step_level *lvl,
+                    lf_step_level_d *dlvl, const lf_tangent *tg)
+{
+    const double x = in->x_elem, k = 1.0 + (p[0] + p[1] * x) * x;
+    const int clamped = k < K_MIN;
+    double dk[LF_MODEL_MAX_PARAMS];
+    size_t j;
+    (void)state;
+    (void)dstate;
+    for (j = 0; j < tg->nd; j++)
+        dk[j] = clamped ? 0.0
+                        : (p[0] + 2.0 * p[1] * x) * din->x_elem[j] +
+                              (j == tg->col ? x : (j == tg->col + 1 ? x * x : 0.0));
+    lf_step_level_scale(lvl, dlvl, clamped ? K_MIN : k, dk, tg);
+}
+
 static void level(const double *p, const double *state, const lf_step_input *in,
                   lf_step_level *lvl)
 {
-    double x = in->x_elem, k = 1.0 + (p[0] + p[1] * x) * x;
-    (void)state;
-    if (k < K_MIN)
-        k = K_MIN;
-    lvl->Fc *= k;
-    lvl->Fs *= k;
+    level_d(p, state, NULL, in, NULL, lvl, NULL, &lf_values_only);
 }
 
 const lf_effect_type lf_effect_position = {
@@ -39,4 +53,5 @@ const lf_effect_type lf_effect_position = {
     2, params, 0,
     NULL, NULL, NULL, level, NULL, NULL, NULL, NULL,
     NULL, NULL, /* rates, lag */
+    NULL, NULL, level_d, NULL, NULL, NULL, NULL, /* the derivatives */
 };

@@ -15,7 +15,14 @@ static const lf_param_info params[] = {
      "time by which the force channel lags the stroke channel (negative: leads)"},
 };
 
-static double lag(const double *p) { return p[0]; }
+static double lag_d(const double *p, double *dlag)
+{
+    if (dlag)
+        dlag[0] = 1.0;
+    return p[0];
+}
+
+static double lag(const double *p) { return lag_d(p, NULL); }
 
 const lf_effect_type lf_effect_sensor_delay = {
     LF_EFFECT_ABI,
@@ -27,4 +34,5 @@ const lf_effect_type lf_effect_sensor_delay = {
     1, params, 0,
     NULL, NULL, NULL, NULL, NULL, NULL, NULL, NULL,
     NULL, lag,
+    NULL, NULL, NULL, NULL, NULL, NULL, lag_d, /* the derivatives */
 };

@@ -13,12 +13,26 @@ static const lf_param_info params[] = {
      "1/vd, vd the velocity over which the micro-damping fades: sigma1*exp(-(v*inv_vd)^2)"},
 };
 
+/* σ1 ← σ1·e, e = exp(−r²), r = v·inv_vd: ∂e = −2r·e·(inv_vd·∂v + v·∂inv_vd) */
+static void level_d(const double *p, const double *state, const double *dstate,
+                    const lf_step_input *in, const lf_step_input_d *din, lf_step_level *lvl,
+                    lf_step_level_d *dlvl, const lf_tangent *tg)
+{
+    const double r = in->v_elem * p[0], e = exp(-r * r);
+    size_t j;
+    (void)state;
+    (void)dstate;
+    for (j = 0; j < tg->nd; j++) {
+        double dr = p[0] * din->v_elem[j] + (j == tg->col ? in->v_elem : 0.0);
+        dlvl->sigma1[j] = e * dlvl->sigma1[j] - 2.0 * r * e * lvl->sigma1 * dr;
+    }
+    lvl->sigma1 *= e;
+}
+
 static void level(const double *p, const double *state, const lf_step_input *in,
                   lf_step_level *lvl)
 {
-    double r = in->v_elem * p[0];
-    (void)state;
-    lvl->sigma1 *= exp(-r * r);
+    level_d(p, state, NULL, in, NULL, lvl, NULL, &lf_values_only);
 }
 
 const lf_effect_type lf_effect_sigma1_velocity = {
@@ -31,4 +45,5 @@ const lf_effect_type lf_effect_sigma1_velocity = {
     1, params, 0,
     NULL, NULL, NULL, level, NULL, NULL, NULL, NULL,
     NULL, NULL, /* rates, lag */
+    NULL, NULL, level_d, NULL, NULL, NULL, NULL, /* the derivatives */
 };

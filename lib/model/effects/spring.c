@@ -11,10 +11,21 @@ static const lf_param_info params[] = {
      "stiffness in parallel with the friction element: adds k_par*x"},
 };
 
+static double output_d(const double *p, const double *state, const double *dstate,
+                       const lf_step_input *in, const lf_step_input_d *din, double *dF,
+                       const lf_tangent *tg)
+{
+    size_t j;
+    (void)state;
+    (void)dstate;
+    for (j = 0; j < tg->nd; j++)
+        dF[j] += p[0] * din->x[j] + (j == tg->col ? in->x : 0.0);
+    return p[0] * in->x;
+}
+
 static double output(const double *p, const double *state, const lf_step_input *in)
 {
-    (void)state;
-    return p[0] * in->x;
+    return output_d(p, state, NULL, in, NULL, NULL, &lf_values_only);
 }
 
 const lf_effect_type lf_effect_spring = {
@@ -27,4 +38,5 @@ const lf_effect_type lf_effect_spring = {
     1, params, 0,
     NULL, NULL, NULL, NULL, NULL, output, NULL, NULL,
     NULL, NULL, /* rates, lag */
+    NULL, NULL, NULL, NULL, output_d, NULL, NULL, /* the derivatives */
 };

@@ -11,12 +11,24 @@ static const lf_param_info params[] = {
      "Stribeck exponent: g(v) = Fc + (Fs - Fc)*exp(-|v/vs|^delta); 2 = the base model"},
 };
 
+static void level_d(const double *p, const double *state, const double *dstate,
+                    const lf_step_input *in, const lf_step_input_d *din, lf_step_level *lvl,
+                    lf_step_level_d *dlvl, const lf_tangent *tg)
+{
+    size_t j;
+    (void)state;
+    (void)dstate;
+    (void)in;
+    (void)din;
+    lvl->delta = p[0];
+    for (j = 0; j < tg->nd; j++)
+        dlvl->delta[j] = j == tg->col ? 1.0 : 0.0;
+}
+
 static void level(const double *p, const double *state, const lf_step_input *in,
                   lf_step_level *lvl)
 {
-    (void)state;
-    (void)in;
-    lvl->delta = p[0];
+    level_d(p, state, NULL, in, NULL, lvl, NULL, &lf_values_only);
 }
 
 const lf_effect_type lf_effect_stribeck_shape = {
@@ -30,4 +42,5 @@ const lf_effect_type lf_effect_stribeck_shape = {
     1, params, 0,
     NULL, NULL, NULL, level, NULL, NULL, NULL, NULL,
     NULL, NULL, /* rates, lag */
+    NULL, NULL, level_d, NULL, NULL, NULL, NULL, /* the derivatives */
 };
