@@ -42,7 +42,7 @@
 
 #include <stddef.h>
 
-#include "lugrefit/export.h"
+#include "lugrefit/api.h"
 #include "lugrefit/history.h"
 #include "lugrefit/model.h"
 #include "lugrefit/objective.h"

@@ -33,7 +33,7 @@
 
 #include <stddef.h>
 
-#include "lugrefit/export.h"
+#include "lugrefit/api.h"
 #include "lugrefit/history.h"
 #include "lugrefit/model.h"
 #include "lugrefit/status.h"

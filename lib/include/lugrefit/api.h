@@ -1,4 +1,4 @@
-/* lugrefit — the export macro of the public API.
+/* lugrefit — the export macro of the public API (LF_API).
  *
  * liblugrefit is built with hidden symbol visibility: only the functions
  * and objects marked LF_API (the ones declared in the public headers)
@@ -7,8 +7,8 @@
  *
  * Thread safety: not applicable (a macro).
  */
-#ifndef LUGREFIT_EXPORT_H
-#define LUGREFIT_EXPORT_H
+#ifndef LUGREFIT_API_H
+#define LUGREFIT_API_H
 
 #if defined(__GNUC__) || defined(__clang__)
 #define LF_API __attribute__((visibility("default")))
