@@ -134,15 +134,6 @@ static void replay_or_fail(const lf_model *m, const double *p, const lf_history 
     assert_int_equal(rc, LF_OK);
 }
 
-static double max_abs(const double *a, size_t n)
-{
-    double m = 0.0;
-    size_t i;
-    for (i = 0; i < n; i++)
-        m = fmax(m, fabs(a[i]));
-    return m;
-}
-
 /* max |a - b| / max |b| */
 static double max_rel_diff(const double *a, const double *b, size_t n)
 {
@@ -150,7 +141,7 @@ static double max_rel_diff(const double *a, const double *b, size_t n)
     size_t i;
     for (i = 0; i < n; i++)
         e = fmax(e, fabs(a[i] - b[i]));
-    return e / fmax(max_abs(b, n), 1e-300);
+    return e / fmax(tu_max_abs(b, n), 1e-300);
 }
 
 static double rms_diff(const double *a, const double *b, size_t n)
@@ -471,7 +462,7 @@ static void check_delay(const lf_history *h, double d)
     set_param(m, p, "delay", d);
     replay_or_fail(b, P13, h, F0, NULL);
     replay_or_fail(m, p, h, F, NULL);
-    fm = max_abs(F0, n);
+    fm = tu_max_abs(F0, n);
     /* the union of t[i] and t[i] − d inside the record, on the linear stroke */
     while (j < n || k < n) {
         double tk = k < n ? h->t[k] - d : INFINITY, tj = j < n ? h->t[j] : INFINITY, tt;
@@ -537,7 +528,7 @@ static void check_whole_sample_delay(lf_history *h, int k)
         set_param(m, p, "delay", k * dt);
         replay_or_fail(b, P13, h, F0, NULL);
         replay_or_fail(m, p, h, F, NULL);
-        fm = max_abs(F0, h->n);
+        fm = tu_max_abs(F0, h->n);
         for (i = 0; i < h->n; i++) {
             long src = (long)i - k;
             if (src < 0)
@@ -1011,7 +1002,7 @@ static void test_sigma1_velocity_factor(void **state)
     }
     print_message("  sigma1-velocity: max |F - predicted| = %.3g N; rms effect %.4g N\n", emax,
                   rms_diff(F, F0, h->n));
-    assert_true(emax < 1e-7 * max_abs(F0, h->n));
+    assert_true(emax < 1e-7 * tu_max_abs(F0, h->n));
     lf_model_free(m);
     lf_model_free(b);
     lf_history_free(h);
