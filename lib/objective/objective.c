@@ -3,7 +3,6 @@
 #include "lugrefit/objective.h"
 
 #include <math.h>
-#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -88,10 +87,6 @@ lf_objective *lf_objective_alloc(const lf_model *m, const lf_history *const *h, 
                 o->vmax = fabs(h[f]->v[i]);
     }
     o->analytic = lf_model_has_sensitivities(m, o->why, sizeof o->why);
-    if (o->analytic && m->n_effects) { /* TEMPORARY until the tangent engine lands */
-        o->analytic = 0;
-        snprintf(o->why, sizeof o->why, "the sensitivities of effects are not implemented");
-    }
     o->F = malloc(o->nmax * sizeof *o->F);
     o->dF = o->analytic ? malloc(o->nmax * o->np * sizeof *o->dF) : NULL;
     if (!o->analytic) {

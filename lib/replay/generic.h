@@ -47,4 +47,11 @@ double lf_step_advance(const lf_model *m, const double *p, lf_step_state *s, lf_
 void lf_replay_effects(const lf_model *m, const double *p, const lf_history *h,
                        const lf_replay_mode *rm, double *force, double *zout);
 
+/* The same replay with the forces' sensitivities: dF row-major
+ * h->n × m->np, ∂F_i/∂p_j (generic.c's header says what they follow).
+ * Only for a model whose effects all supply the derivatives of their hooks
+ * (lf_model_has_sensitivities); no checks. */
+void lf_replay_effects_sens(const lf_model *m, const double *p, const lf_history *h,
+                            const lf_replay_mode *rm, double *force, double *dF);
+
 #endif

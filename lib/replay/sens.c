@@ -19,6 +19,7 @@
 #include <string.h>
 
 #include "replay/between.h"
+#include "replay/generic.h"
 #include "replay/kernel.h"
 
 int lf_replay_jacobian_opt(const lf_model *m, const double *p, const lf_history *h,
@@ -83,8 +84,19 @@ int lf_replay_sensitivities(const lf_model *m, const double *p, const lf_history
         return lf_error_set(err, LF_EINTERNAL, "lf_replay_sensitivities: NULL argument");
     if (!lf_model_has_sensitivities(m, why, sizeof why))
         return lf_error_set(err, LF_EUSAGE, "model '%s': %s", m->name, why);
-    if (m->n_effects)
-        return lf_error_set(err, LF_EUSAGE, "model '%s': the sensitivities of effects are not "
-                                            "implemented", m->name);
-    return lf_replay_jacobian_opt(m, p, h, opt, force, dF, err);
+    if (!m->n_effects)
+        return lf_replay_jacobian_opt(m, p, h, opt, force, dF, err);
+    {
+        lf_replay_mode rm;
+        int rc;
+        if (h->n < 1)
+            return lf_error_set(err, LF_EDATA, "empty history");
+        if ((rc = lf_model_check(m, p, err)) != LF_OK)
+            return rc;
+        lf_replay_resolve(h, opt, &rm);
+        lf_replay_effects_sens(m, p, h, &rm, force, dF);
+        if (!isfinite(force[h->n - 1]))
+            return lf_error_set(err, LF_EINTERNAL, "the replay produced a non-finite force");
+    }
+    return LF_OK;
 }
