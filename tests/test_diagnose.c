@@ -38,6 +38,29 @@ static const char *const PROGRAMS[] = {"thesis", "random", "chirp", "steps"};
 
 /* ---- helpers -------------------------------------------------------------- */
 
+/* With LF_TEST_DIAG_LOG=FILE every case of the effect tests appends a line
+ * "test injected program strength first refit_rms base_rms noise" to FILE:
+ * the record a change of the diagnosis is compared with (same effect first,
+ * the injected effect's refit rms). */
+static void log_case(const char *test, const char *injected, const char *program, double s,
+                     const lf_diagnosis *d)
+{
+    const char *path = getenv("LF_TEST_DIAG_LOG");
+    double prms = NAN;
+    size_t k;
+    FILE *fp;
+    if (!path || !*path)
+        return;
+    for (k = 0; k < d->ncand; k++)
+        if (strcmp(d->cand[k].effect, injected) == 0)
+            prms = d->cand[k].predicted_rms;
+    if (!(fp = fopen(path, "a")))
+        return;
+    fprintf(fp, "%s %s %s %.6g %s %.9g %.9g %.9g\n", test, injected, program, s,
+            d->ncand ? d->cand[0].effect : "-", prms, d->base_rms, d->noise_estimate);
+    fclose(fp);
+}
+
 static lf_history *make(const lf_model *m, const double *p, const char *program,
                         unsigned long seed, double noise)
 {
@@ -343,6 +366,7 @@ static void test_registered_effects(void **state)
                     continue;
                 }
                 d = diagnose(h, r->params, reg);
+                log_case("effects", E->name, PROGRAMS[pi], targets[t], d);
                 tmax = fmax(tmax, d->seconds);
                 c = find_cand(d, E->name, NULL);
                 if (c)
@@ -520,6 +544,7 @@ static void test_other_forms(void **state)
                 continue;
             }
             d = diagnose(h, r->params, builtin);
+            log_case("forms", T[k]->name, PROGRAMS[pi], 2.5, d);
             assert_null(find_cand(d, T[k]->name, NULL)); /* not in the built-in catalogue */
             hit = named(d, family[k]);
             cases++;
@@ -788,6 +813,7 @@ static void test_sigma1_velocity_on_the_designed_test(void **state)
             hs[0] = h;
             assert_int_equal(lf_fit(base, hs, 1, NULL, &fr, NULL), LF_OK);
             assert_int_equal(lf_diagnose(h, fr->params, NULL, &d, NULL), LF_OK);
+            log_case("designed", "sigma1-velocity", "dither", ivs[k], d);
             if (d->rms_over_noise >= 1.1 && d->rms_over_noise <= 10.0) {
                 cases++;
                 if (d->ncand && strcmp(d->cand[0].effect, "sigma1-velocity") == 0) {

@@ -108,16 +108,19 @@ static void dout_of(const tout *t, lf_step_output_d *d)
     d->crossing = t->crossing;
 }
 
-static void tzero(double *d, size_t nd)
+/* (loops: the lengths are a few tens at most) */
+static inline void tzero(double *d, size_t nd)
 {
-    if (nd)
-        memset(d, 0, nd * sizeof *d);
+    size_t j;
+    for (j = 0; j < nd; j++)
+        d[j] = 0.0;
 }
 
-static void tcopy(double *d, const double *s, size_t nd)
+static inline void tcopy(double *d, const double *s, size_t nd)
 {
-    if (nd)
-        memcpy(d, s, nd * sizeof *d);
+    size_t j;
+    for (j = 0; j < nd; j++)
+        d[j] = s[j];
 }
 
 /* the tangents of the input fields the engine sets itself */
@@ -227,7 +230,7 @@ static double accel_at(const lf_history *h, size_t i)
 
 /* The effects' hooks over all effects, with tangents when nd > 0 (the *_d
  * hooks) and without (the plain ones). */
-static void levels(const lf_model *m, const double *p, const double (*st)[NST],
+static inline void levels(const lf_model *m, const double *p, const double (*st)[NST],
                    const tstate *ds, const lf_step_input *in, tin *din, lf_step_level *lvl,
                    tlvl *dl, size_t nd)
 {
@@ -279,7 +282,7 @@ static void levels(const lf_model *m, const double *p, const double (*st)[NST],
 }
 
 /* the Stribeck curve of a level set, and its tangent dg */
-static double stribeck(const lf_step_level *lvl, const tlvl *dl, double *dg, size_t nd)
+static inline double stribeck(const lf_step_level *lvl, const tlvl *dl, double *dg, size_t nd)
 {
     const double q = lvl->v_strib / lvl->vs, r = fabs(q);
     const double ex = lvl->delta == 2.0 ? r * r : pow(r, lvl->delta);
@@ -289,20 +292,22 @@ static double stribeck(const lf_step_level *lvl, const tlvl *dl, double *dg, siz
         tzero(dg, nd);
         return 1e-300;
     }
-    for (j = 0; j < nd; j++) {
-        double dex = 0.0;
-        if (r > 0.0) {
-            /* ∂r = r·(∂v/v − ∂vs/vs), ∂(r^δ) = r^δ·(δ·∂r/r + ln r·∂δ) */
-            const double dr_r = dl->v_strib[j] / lvl->v_strib - dl->vs[j] / lvl->vs;
-            dex = ex * (lvl->delta * dr_r + log(r) * dl->delta[j]);
+    if (nd) {
+        /* ∂r = r·(∂v/v − ∂vs/vs), ∂(r^δ) = r^δ·(δ·∂r/r + ln r·∂δ) */
+        const double dfe = (lvl->Fs - lvl->Fc) * E, iv = r > 0.0 ? 1.0 / lvl->v_strib : 0.0;
+        const double ivs = 1.0 / lvl->vs, lr = r > 0.0 ? log(r) : 0.0, dex_s = ex * lvl->delta;
+        for (j = 0; j < nd; j++) {
+            const double dex = r > 0.0 ? dex_s * (dl->v_strib[j] * iv - dl->vs[j] * ivs) +
+                                             ex * lr * dl->delta[j]
+                                       : 0.0;
+            dg[j] = dl->Fc[j] + (dl->Fs[j] - dl->Fc[j]) * E - dfe * dex;
         }
-        dg[j] = dl->Fc[j] + (dl->Fs[j] - dl->Fc[j]) * E - (lvl->Fs - lvl->Fc) * E * dex;
     }
     return g;
 }
 
 /* Σ outputs (and their tangent dF, nd values, overwritten) */
-static double outputs(const lf_model *m, const double *p, const double (*st)[NST],
+static inline double outputs(const lf_model *m, const double *p, const double (*st)[NST],
                       const tstate *ds, const lf_step_input *in, tin *din, double *dF,
                       size_t nd)
 {
@@ -326,7 +331,7 @@ static double outputs(const lf_model *m, const double *p, const double (*st)[NST
     return F;
 }
 
-static void updates(const lf_model *m, const double *p, double (*st)[NST], tstate *ds,
+static inline void updates(const lf_model *m, const double *p, double (*st)[NST], tstate *ds,
                     const lf_step_input *in, tin *din, const lf_step_output *out,
                     const tout *dout, size_t nd)
 {
@@ -349,7 +354,7 @@ static void updates(const lf_model *m, const double *p, double (*st)[NST], tstat
     }
 }
 
-static void kinematics(const lf_model *m, const double *p, double (*st)[NST], tstate *ds,
+static inline void kinematics(const lf_model *m, const double *p, double (*st)[NST], tstate *ds,
                        lf_step_input *in, tin *din, size_t nd)
 {
     size_t k;
@@ -576,11 +581,10 @@ static void crossing_tangent(double c, double z0, double za, double zb, double L
  * the element moved on continuously (g->start_ok), else a probe at the
  * start. */
 static double step_smooth(engine *g, lf_step_input *in, tin *din, double va, const double *dva,
-                          double vb, const double *dvb, double *dF)
+                          double vb, const double *dvb, double *dF, const size_t nd)
 {
     const lf_model *m = g->m;
     const double *p = g->p;
-    const size_t nd = g->nd;
     double pred[LF_MODEL_MAX_EFFECTS][NST];
     lf_step_level lb;
     tlvl dlb;
@@ -784,9 +788,9 @@ static double total_lag(const lf_model *m, const double *p, double *dlag, size_t
 }
 
 /* The force at t[0] (z = 0): the probe at the first sample (dF). */
-static double first_force(engine *g, const lf_history *h, lf_step_input *in, double *dF)
+static double first_force(engine *g, const lf_history *h, lf_step_input *in, double *dF,
+                          const size_t nd)
 {
-    const size_t nd = g->nd;
     tin din;
     size_t j;
     tin_zero(&din, nd);
@@ -880,9 +884,9 @@ static void weight_tangent(double s0, double ga, double gb, double va, double vb
  * ds_lo, ds_hi the tangents of the ends), returns the force at s_hi (dF). */
 static double run_smooth(engine *g, const lf_history *h, size_t i, const lf_bt_quad *q,
                          const lf_bt_opts *o, double s_lo, const double *ds_lo, double s_hi,
-                         const double *ds_hi, const unsigned char *discrete, double *dF)
+                         const double *ds_hi, const unsigned char *discrete, double *dF,
+                         const size_t nd)
 {
-    const size_t nd = g->nd;
     const double *p = g->p;
     double b[LF_BETWEEN_MAX_BOUNDS], F = 0.0;
     double db[LF_BETWEEN_MAX_BOUNDS][MAXD];
@@ -901,6 +905,8 @@ static double run_smooth(engine *g, const lf_history *h, size_t i, const lf_bt_q
     } else {
         double sv, ev = lf_bt_interval_vertex(p, q, h->v[i], g0, g1, &sv);
         np = lf_bt_pieces(q, s_lo, s_hi, ev, sv, o->tol, b, root);
+        if (np < 1 || np >= LF_BETWEEN_MAX_BOUNDS) /* (it cannot: 1 to 4) */
+            np = 1;
     }
     /* only the ends move with the parameters (a lag's cut) */
     for (jp = 0; jp <= np; jp++)
@@ -1006,7 +1012,7 @@ static double run_smooth(engine *g, const lf_history *h, size_t i, const lf_bt_q
                                               : 0.0;
                         din.a[j] = 2.0 * q->C / q->h * dsb[j];
                     }
-                    F = step_smooth(g, &in, &din, vprev, dvprev, vnext, dvnext, dF);
+                    F = step_smooth(g, &in, &din, vprev, dvprev, vnext, dvnext, dF, nd);
                     if (!(g->crossed > 0.0 && g->crossed < 1.0))
                         break;
                     /* a clearance went slack inside the step: the rest of
@@ -1070,7 +1076,8 @@ static double run_smooth(engine *g, const lf_history *h, size_t i, const lf_bt_q
 /* Steps the linear model over [s_lo, s_hi] of interval i (ds_lo, ds_hi
  * the tangents of the ends); returns the force at s_hi (dF). */
 static double run_linear(engine *g, const lf_history *h, size_t i, double s_lo,
-                         const double *ds_lo, double s_hi, const double *ds_hi, double *dF)
+                         const double *ds_lo, double s_hi, const double *ds_hi, double *dF,
+                         const size_t nd)
 {
     lf_step_input in;
     tin din;
@@ -1084,13 +1091,13 @@ static double run_linear(engine *g, const lf_history *h, size_t i, double s_lo,
     in.v = h->v[i];
     in.a = accel_at(h, i);
     in.volt = h->volt ? h->volt[i] : NAN;
-    tin_zero(&din, g->nd);
-    for (j = 0; j < g->nd; j++) {
+    tin_zero(&din, nd);
+    for (j = 0; j < nd; j++) {
         din.t[j] = ds_hi[j] * hh;
         din.h[j] = (ds_hi[j] - ds_lo[j]) * hh;
         din.x[j] = ds_hi[j] * dx;
     }
-    return step_linear(g->m, g->p, &g->s, &g->ds, &in, &din, dF, g->nd);
+    return step_linear(g->m, g->p, &g->s, &g->ds, &in, &din, dF, nd);
 }
 
 /* Clears direction E of the tangents an interval starts with: the shift
@@ -1122,7 +1129,7 @@ static void replay(const lf_model *m, const double *p, const lf_history *h,
 {
     engine gbuf, *g = &gbuf; /* large: cleared field by field */
     lf_step_input in;
-    double dlag[MAXD], dF0[MAXD], dFlast[MAXD], dF[MAXD], ds_lo[MAXD], ds_hi[MAXD];
+    double dlag[MAXD], dF0[MAXD], dFlast[MAXD], dF[MAXD], ds_lo[MAXD] = {0}, ds_hi[MAXD] = {0};
     double lag, F0, Flast, hhE = 1.0;
     size_t i, k, jo = 0, j, nd, E;
     int has_lag = 0;
@@ -1166,7 +1173,7 @@ static void replay(const lf_model *m, const double *p, const lf_history *h,
         g->has_kin |= discrete[k];
         g->has_update |= m->etype[k]->update != NULL;
     }
-    F0 = first_force(g, h, &in, dF0);
+    F0 = first_force(g, h, &in, dF0, nd);
     Flast = F0;
     tcopy(dFlast, dF0, nd);
     if (zout)
@@ -1217,8 +1224,8 @@ static void replay(const lf_model *m, const double *p, const lf_history *h,
                 for (j = 0; j < nd; j++)
                     ds_hi[j] = cut ? (j < np ? -dlag[j] / hh : 0.0) : (j == E ? 1.0 : 0.0);
                 F = g->smooth ? run_smooth(g, h, i, &q, &rm->bt, s_lo, ds_lo, s_hi, ds_hi,
-                                           discrete, dF)
-                              : run_linear(g, h, i, s_lo, ds_lo, s_hi, ds_hi, dF);
+                                           discrete, dF, nd)
+                              : run_linear(g, h, i, s_lo, ds_lo, s_hi, ds_hi, dF, nd);
                 if (!cut)
                     hhE = hh;
                 s_lo = s_hi;

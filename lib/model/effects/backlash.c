@@ -31,7 +31,7 @@ static const lf_param_info params[] = {
      "clearance the stroke crosses, at zero force, after the element unloads at a reversal"},
 };
 
-static void init_d(const double *p, double *state, double *dstate, const lf_step_input *first,
+LF_DERIVATIVE_HOOK void init_d(const double *p, double *state, double *dstate, const lf_step_input *first,
                    const lf_step_input_d *dfirst, const lf_tangent *tg)
 {
     size_t j;
@@ -45,7 +45,7 @@ static void init_d(const double *p, double *state, double *dstate, const lf_step
         dstate[j] = 0.0;
 }
 
-static void kinematics_d(const double *p, double *state, double *dstate, lf_step_input *in,
+LF_DERIVATIVE_HOOK void kinematics_d(const double *p, double *state, double *dstate, lf_step_input *in,
                          lf_step_input_d *din, const lf_tangent *tg)
 {
     const double *ds1 = dstate ? dstate + tg->nd : NULL;
@@ -76,7 +76,7 @@ static void kinematics_d(const double *p, double *state, double *dstate, lf_step
         din->v_elem[j] = 0.0;
 }
 
-static void level_d(const double *p, const double *state, const double *dstate,
+LF_DERIVATIVE_HOOK void level_d(const double *p, const double *state, const double *dstate,
                     const lf_step_input *in, const lf_step_input_d *din, lf_step_level *lvl,
                     lf_step_level_d *dlvl, const lf_tangent *tg)
 {
@@ -94,7 +94,7 @@ static void level_d(const double *p, const double *state, const double *dstate,
 }
 
 /* the slack point x0 + c·(x − x0), x0 = x − v·h the interval's start */
-static void update_d(const double *p, double *state, double *dstate, const lf_step_input *in,
+LF_DERIVATIVE_HOOK void update_d(const double *p, double *state, double *dstate, const lf_step_input *in,
                      const lf_step_input_d *din, const lf_step_output *out,
                      const lf_step_output_d *dout, const lf_tangent *tg)
 {

@@ -25,6 +25,14 @@
  * its derivative come from the same lines. */
 static const lf_tangent lf_values_only = {0, 0};
 
+/* A derivative hook: inlined into its plain hook (which calls it with no
+ * directions), so that the value replay pays no extra call. */
+#if defined(__GNUC__)
+#define LF_DERIVATIVE_HOOK static inline __attribute__((always_inline))
+#else
+#define LF_DERIVATIVE_HOOK static inline
+#endif
+
 #define LF_EFFECT_DECLARE_(id) extern const lf_effect_type lf_effect_##id;
 LF_EFFECT_CATALOGUE(LF_EFFECT_DECLARE_)
 #undef LF_EFFECT_DECLARE_

@@ -19,7 +19,7 @@ static const lf_param_info params[] = {
      "time constant of the lagged velocity the Stribeck curve follows"},
 };
 
-static void init_d(const double *p, double *state, double *dstate, const lf_step_input *first,
+LF_DERIVATIVE_HOOK void init_d(const double *p, double *state, double *dstate, const lf_step_input *first,
                    const lf_step_input_d *dfirst, const lf_tangent *tg)
 {
     size_t j;
@@ -39,7 +39,7 @@ static double phi(double x, double *dphi)
 
 /* The mean of the lagged velocity over the interval (the input held):
  * v_strib = v + (v_l − v)·φ(h/tau);  a probe (h → 0): v_l itself. */
-static void level_d(const double *p, const double *state, const double *dstate,
+LF_DERIVATIVE_HOOK void level_d(const double *p, const double *state, const double *dstate,
                     const lf_step_input *in, const lf_step_input_d *din, lf_step_level *lvl,
                     lf_step_level_d *dlvl, const lf_tangent *tg)
 {
@@ -59,7 +59,7 @@ static void level_d(const double *p, const double *state, const double *dstate,
 }
 
 /* v_l ← v + (v_l − v)·e, e = exp(−h/tau): ∂e = e·(h·∂tau/tau² − ∂h/tau) */
-static void update_d(const double *p, double *state, double *dstate, const lf_step_input *in,
+LF_DERIVATIVE_HOOK void update_d(const double *p, double *state, double *dstate, const lf_step_input *in,
                      const lf_step_input_d *din, const lf_step_output *out,
                      const lf_step_output_d *dout, const lf_tangent *tg)
 {

@@ -11,7 +11,7 @@ static const lf_param_info params[] = {
      "moving mass between the load cell and the friction surface: adds mass*a"},
 };
 
-static double output_d(const double *p, const double *state, const double *dstate,
+LF_DERIVATIVE_HOOK double output_d(const double *p, const double *state, const double *dstate,
                        const lf_step_input *in, const lf_step_input_d *din, double *dF,
                        const lf_tangent *tg)
 {

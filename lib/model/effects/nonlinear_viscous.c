@@ -22,7 +22,7 @@ static const lf_param_info params[] = {
  * ∂ = r^(α−1)·∂viscous + viscous·r^(α−1)·(ln r·∂α + (α−1)·∂r/r).
  * At α = 1 the value is left as it is (exactly the base model), the
  * derivative in α is still viscous·ln r. */
-static void viscous_d(const double *p, const lf_step_input *in, const lf_step_input_d *din,
+LF_DERIVATIVE_HOOK void viscous_d(const double *p, const lf_step_input *in, const lf_step_input_d *din,
                       lf_step_level *lvl, lf_step_level_d *dlvl, const lf_tangent *tg)
 {
     const double r = fabs(in->v_elem) / V_REF;

@@ -5,7 +5,7 @@ static const lf_param_info params[] = {
     {"F0", "N", -1e12, 1e12, 0.0, 500.0, 0, "constant force-sensor bias added to the measurement"},
 };
 
-static double output_d(const double *p, const double *state, const double *dstate,
+LF_DERIVATIVE_HOOK double output_d(const double *p, const double *state, const double *dstate,
                        const lf_step_input *in, const lf_step_input_d *din, double *dF,
                        const lf_tangent *tg)
 {

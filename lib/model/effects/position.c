@@ -20,7 +20,7 @@ static const lf_param_info params[] = {
 
 /* k = max(1 + pos1·x + pos2·x², 1e-3), x the element's displacement:
  * ∂k = x·∂pos1 + x²·∂pos2 + (pos1 + 2·pos2·x)·∂x (0 where clamped) */
-static void level_d(const double *p, const double *state, const double *dstate,
+LF_DERIVATIVE_HOOK void level_d(const double *p, const double *state, const double *dstate,
                     const lf_step_input *in, const lf_step_input_d *din, lf_step_level *lvl,
                     lf_step_level_d *dlvl, const lf_tangent *tg)
 {

@@ -15,7 +15,7 @@ static const lf_param_info params[] = {
      "time by which the force channel lags the stroke channel (negative: leads)"},
 };
 
-static double lag_d(const double *p, double *dlag)
+LF_DERIVATIVE_HOOK double lag_d(const double *p, double *dlag)
 {
     if (dlag)
         dlag[0] = 1.0;

@@ -14,7 +14,7 @@ static const lf_param_info params[] = {
 };
 
 /* σ1 ← σ1·e, e = exp(−r²), r = v·inv_vd: ∂e = −2r·e·(inv_vd·∂v + v·∂inv_vd) */
-static void level_d(const double *p, const double *state, const double *dstate,
+LF_DERIVATIVE_HOOK void level_d(const double *p, const double *state, const double *dstate,
                     const lf_step_input *in, const lf_step_input_d *din, lf_step_level *lvl,
                     lf_step_level_d *dlvl, const lf_tangent *tg)
 {

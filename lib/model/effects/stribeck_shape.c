@@ -11,7 +11,7 @@ static const lf_param_info params[] = {
      "Stribeck exponent: g(v) = Fc + (Fs - Fc)*exp(-|v/vs|^delta); 2 = the base model"},
 };
 
-static void level_d(const double *p, const double *state, const double *dstate,
+LF_DERIVATIVE_HOOK void level_d(const double *p, const double *state, const double *dstate,
                     const lf_step_input *in, const lf_step_input_d *din, lf_step_level *lvl,
                     lf_step_level_d *dlvl, const lf_tangent *tg)
 {

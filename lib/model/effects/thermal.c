@@ -14,7 +14,7 @@ static const lf_param_info params[] = {
 };
 
 /* k = exp(−fade·Q): ∂k = −k·(Q·∂fade + fade·∂Q) */
-static void level_d(const double *p, const double *state, const double *dstate,
+LF_DERIVATIVE_HOOK void level_d(const double *p, const double *state, const double *dstate,
                     const lf_step_input *in, const lf_step_input_d *din, lf_step_level *lvl,
                     lf_step_level_d *dlvl, const lf_tangent *tg)
 {
@@ -30,7 +30,7 @@ static void level_d(const double *p, const double *state, const double *dstate,
 
 /* Q ← Q·e + tau·|P|·(1 − e), e = exp(−h/tau):
  * ∂e = e·(h·∂tau/tau² − ∂h/tau) */
-static void update_d(const double *p, double *state, double *dstate, const lf_step_input *in,
+LF_DERIVATIVE_HOOK void update_d(const double *p, double *state, double *dstate, const lf_step_input *in,
                      const lf_step_input_d *din, const lf_step_output *out,
                      const lf_step_output_d *dout, const lf_tangent *tg)
 {
