@@ -56,3 +56,8 @@ add_test(NAME cli_export
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/export.sh $<TARGET_FILE:lugrefit_cli>
                  ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/cli-work/export
                  $<TARGET_FILE:lf_fmi_host> $<TARGET_FILE:lf_opensees_driver>)
+
+# The folder include graph of lib/: no include from a lower floor to a
+# higher one, hence no cycle (tools/check-layers.sh lists the floors).
+add_test(NAME check_layers COMMAND bash ${PROJECT_SOURCE_DIR}/tools/check-layers.sh
+                                   ${PROJECT_SOURCE_DIR})

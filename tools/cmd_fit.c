@@ -10,6 +10,7 @@
 #include "lugrefit/params.h"
 #include "lugrefit/replay.h"
 #include "lugrefit/report.h"
+#include "lugrefit/units.h"
 
 #define MAXFILES 64
 
@@ -115,17 +116,8 @@ static void print_result(const lf_fit_result *r, const lf_history *const *h, siz
 {
     const lf_paramset *ps = r->params;
     const lf_model *m = ps->model;
-    size_t j, k, f;
-    double noise = 0.0;
-    size_t nn = 0;
-    for (f = 0; f < nh; f++) {
-        double e = lf_force_noise_estimate(h[f]);
-        if (isfinite(e)) {
-            noise += e * e * (double)h[f]->n;
-            nn += h[f]->n;
-        }
-    }
-    noise = nn ? sqrt(noise / (double)nn) : NAN;
+    size_t j, k;
+    const double noise = lf_force_noise_pooled(h, nh, NULL);
     printf("fit of model %s to %zu file%s, %zu samples (method %s, %.3g s)\n", m->name, nh,
            nh == 1 ? "" : "s", r->n, r->method, r->seconds);
     printf("\n  %-7s %14s %-6s %11s %27s  %-12s %s\n", "param", "value", "unit", "stderr",
@@ -151,7 +143,7 @@ static void print_result(const lf_fit_result *r, const lf_history *const *h, siz
                strcmp(ps->fit.between_alt, "linear") == 0 ? "as a straight line" : "as smooth",
                strcmp(ps->fit.between_alt, "linear") == 0 ? "as smooth" : "as a straight line");
     printf("\n  rms residual   %.6g N (%.4g kip), %.4g %% of the rms force\n", r->rms,
-           r->rms / 4448.2216152605, 100.0 * ps->fit.rel_rms);
+           r->rms / LF_KIP_N, 100.0 * ps->fit.rel_rms);
     if (isfinite(noise))
         printf("  force noise    %.6g N (model-free estimate) -> rms/noise = %.3f\n", noise,
                r->rms / noise);

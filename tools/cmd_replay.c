@@ -9,6 +9,7 @@
 #include "lugrefit/params.h"
 #include "lugrefit/replay.h"
 #include "lugrefit/report.h"
+#include "lugrefit/units.h"
 
 static void help(void)
 {
@@ -118,10 +119,10 @@ int cmd_replay(int argc, char **argv)
         rc = lf_error_set(&err, LF_EINTERNAL, "out of memory");
         goto fail;
     }
-    t0 = tool_now();
+    t0 = lf_clock_seconds();
     if ((rc = lf_replay(ps->model, ps->value, h, F, z, &err)) != LF_OK)
         goto fail;
-    secs = tool_now() - t0;
+    secs = lf_clock_seconds() - t0;
     if ((rc = lf_replay_stats_compute(h, F, &st, &err)) != LF_OK)
         goto fail;
     if (out && (rc = write_csv(out, h, F, z, &err)) != LF_OK)
@@ -147,8 +148,8 @@ int cmd_replay(int argc, char **argv)
         printf("replay of %s with model %s from %s\n", data, ps->model->name, params);
         printf("  samples        %zu of %zu (%.6g s to %.6g s)\n", st.n, h->n, h->t[0],
                h->t[h->n - 1]);
-        printf("  peak |force|   %.6g N (%.4g kip)\n", fpk, fpk / 4448.2216152605);
-        printf("  rms residual   %.6g N (%.4g kip)\n", st.rms, st.rms / 4448.2216152605);
+        printf("  peak |force|   %.6g N (%.4g kip)\n", fpk, fpk / LF_KIP_N);
+        printf("  rms residual   %.6g N (%.4g kip)\n", st.rms, st.rms / LF_KIP_N);
         printf("  rel rms        %.4g %%\n", 100.0 * st.rel_rms);
         printf("  worst residual %.6g N at t = %.6g s\n", rmax, tmax);
         printf("  ssr            %.6g N^2\n", st.ssr);

@@ -216,16 +216,10 @@ fail:
 
 int tool_stderr_is_tty(void) { return isatty(STDERR_FILENO); }
 
-double tool_now(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
 
 void tool_progress_init(tool_progress *p, const char *label)
 {
-    p->start = tool_now();
+    p->start = lf_clock_seconds();
     p->enabled = tool_stderr_is_tty();
     p->drawn = 0;
     p->label = label;
@@ -238,7 +232,7 @@ int tool_progress_cb(void *ctx, size_t done, size_t total)
     int width = 30, k;
     if (!p || !p->enabled || !total)
         return 0;
-    el = tool_now() - p->start;
+    el = lf_clock_seconds() - p->start;
     if (el < 1.0)
         return 0;
     k = (int)((double)width * (double)done / (double)total);

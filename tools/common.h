@@ -118,9 +118,6 @@ lf_paramset *tool_params_for_model(const char *path, const char *model, int quie
  * NULL. */
 int tool_same_file(const char *in, const char *out);
 
-/* Monotonic clock [s]. */
-double tool_now(void);
-
 /* The path of a shipped file of fits/ (e.g. "thesis-table2-mfd200.json"):
  * ./fits, then the source tree's, then the installed copy; the first that
  * is readable, else "fits/FILE" (whose reading then reports it missing).

@@ -7,12 +7,6 @@
 
 #include "building/priv.h"
 
-double lfb_now(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
 
 void lfb_matmul(size_t m, size_t k, size_t n, const double *A, const double *B, double *C)
 {

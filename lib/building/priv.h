@@ -32,9 +32,6 @@ int lfb_expm(size_t n, const double *A, double *E, lf_error *err);
 int lfb_c2d(size_t n, size_t m, const double *A, const double *B, double h, double *Phi,
             double *Gam, lf_error *err);
 
-/* Monotonic clock [s]. */
-double lfb_now(void);
-
 /* 1-norm (largest column sum) of an m×n matrix. */
 double lfb_norm1(size_t m, size_t n, const double *A);
 

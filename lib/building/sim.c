@@ -242,7 +242,7 @@ int lf_building_run(lf_building *b, const lf_ground *g, const lf_building_option
     lf_building_result *r = NULL;
     const lf_structure *s;
     size_t n, N, nd, ni, nsteps, k, i, j, d, e;
-    double *w = NULL, h, t0 = lfb_now();
+    double *w = NULL, h, t0 = lf_clock_seconds();
     /* work arrays */
     double *A, *B, *Phi, *Gam, *MiK, *MiC, *MiL, *ag, *z, *zp, *Fk, *Fbar, *Fnew, *Fend, *Fmean;
     double *y, *yp, *S, *V, *Gk, *ureq, *zd, *acc, *m1, *Fb1, *Fb2, *Vold, *drop, hc;
@@ -700,7 +700,7 @@ int lf_building_run(lf_building *b, const lf_ground *g, const lf_building_option
     r->e_damping = e_damp;
     r->balance = max_in > 0 ? worst_bal / max_in : 0.0;
     r->coupling_passes = passes;
-    r->seconds = lfb_now() - t0;
+    r->seconds = lf_clock_seconds() - t0;
     for (i = 0; i < n; i++)
         if (!isfinite(r->peak_drift[i]) || !isfinite(r->peak_accel[i])) {
             rc = lf_error_set(err, LF_EINTERNAL, "the response is not finite");

@@ -106,7 +106,7 @@ int lf_study_thesis(const lf_structure *s, const lf_ground *g, const lf_device *
     lf_device *lit = NULL;
     size_t i;
     int rc = LF_OK;
-    double t0 = lfb_now();
+    double t0 = lf_clock_seconds();
     if (!out)
         return lf_error_set(err, LF_EINTERNAL, "lf_study_thesis: NULL out");
     *out = NULL;
@@ -262,7 +262,7 @@ int lf_study_thesis(const lf_structure *s, const lf_ground *g, const lf_device *
     st->drift_ref = base.lqr.drift_ref;
     for (i = 0; i < s->n; i++)
         st->k1 += s->K[i];
-    st->seconds = lfb_now() - t0;
+    st->seconds = lf_clock_seconds() - t0;
     lf_device_free(lit);
     *out = st;
     return LF_OK;

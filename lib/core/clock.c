@@ -1,5 +1,5 @@
-/* lugrefit — the monotonic clock (core/clock.h). */
-#include "core/clock.h"
+/* lugrefit — the monotonic clock (status.h). */
+#include "lugrefit/status.h"
 
 #include <time.h>
 

@@ -2,6 +2,8 @@
  * says about its own quantisation and noise. */
 #include "lugrefit/history.h"
 
+#include "core/noise.h"
+
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -233,23 +235,10 @@ int lf_history_stroke_quality(const lf_history *h, lf_stroke_quality *q, lf_erro
     q->dt = median_inplace(work, n - 1);
     q->quantum = detect_quantum(h->x_raw, n, work);
 
-    /* White noise from fourth differences: var(d4) = 70·(σ² + q²/12) for
-     * independent errors; the signal's own share (its fourth derivative
-     * times dt⁴) is negligible at test rates.  A winsorised mean square
-     * keeps a few reversals or spikes from dominating. */
+    /* White noise from fourth differences (core/noise.h): var(d4) =
+     * 70·(σ² + q²/12) for independent errors, a winsorised mean square */
     {
-        size_t m = 0;
-        double cap, ms = 0.0;
-        for (i = 2; i + 2 < n; i++) {
-            const double *x = h->x_raw;
-            double d4 = x[i - 2] - 4 * x[i - 1] + 6 * x[i] - 4 * x[i + 1] + x[i + 2];
-            work[m++] = d4 * d4;
-        }
-        memcpy(tmp, work, m * sizeof *tmp);
-        cap = 25.0 * median_inplace(tmp, m);
-        for (i = 0; i < m; i++)
-            ms += (cap > 0 && work[i] > cap) ? cap : work[i];
-        ms = ms / (double)m / 70.0 - q->quantum * q->quantum / 12.0;
+        double ms = lf_d4_variance(h->x_raw, n, LF_D4_WINSORISED) - q->quantum * q->quantum / 12.0;
         q->noise = ms > 0.0 ? sqrt(ms) : 0.0;
     }
 

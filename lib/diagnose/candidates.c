@@ -596,7 +596,7 @@ int dg_candidates(lf_diagnosis *d, const lf_history *h, const lf_paramset *ps,
     dg_fit f0;
     size_t order[64];
     unsigned char fixed[DG_MAXP];
-    double t0 = dg_now(), thr, noise = d->noise_estimate, lnn;
+    double t0 = lf_clock_seconds(), thr, noise = d->noise_estimate, lnn;
     int rc = LF_OK, oom = 0;
 
     memset(&bw, 0, sizeof bw);
@@ -671,7 +671,7 @@ int dg_candidates(lf_diagnosis *d, const lf_history *h, const lf_paramset *ps,
         rc = lf_error_set(err, LF_EINTERNAL, "out of memory");
         goto done;
     }
-    d->seconds_screen = dg_now() - t0;
+    d->seconds_screen = lf_clock_seconds() - t0;
 
     /* which to refit: the screening ΔBIC, best first */
     lnn = log((double)bw.n);
@@ -700,7 +700,7 @@ int dg_candidates(lf_diagnosis *d, const lf_history *h, const lf_paramset *ps,
         want = d->opt.refit_max;
     if (want > ne)
         want = ne;
-    t0 = dg_now();
+    t0 = lf_clock_seconds();
     for (c = 0; c < want; c++)
         if (refit_one(&bw, &cw[order[c]], h, fixed, d->opt.max_iterations, F0) < 0) {
             rc = lf_error_set(err, LF_EINTERNAL, "out of memory");
@@ -825,7 +825,7 @@ int dg_candidates(lf_diagnosis *d, const lf_history *h, const lf_paramset *ps,
             }
         }
     }
-    d->seconds_refit = dg_now() - t0;
+    d->seconds_refit = lf_clock_seconds() - t0;
 
     /* statistics */
     for (c = 0; c < ne; c++) {

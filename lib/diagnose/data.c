@@ -6,6 +6,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "core/noise.h"
 #include "diagnose/priv.h"
 
 #define GAP_FACTOR 3.0      /* an interval above this × the median is a gap */
@@ -83,19 +84,8 @@ static int gaps(lf_diagnosis *d, const lf_history *h)
  * clean) stroke gives 0 however regular its increments are. */
 static double stroke_white_error(const lf_history *h)
 {
-    size_t n = h->n, i, m = 0;
-    double *w, med;
-    if (n < 9 || !(w = malloc(n * sizeof *w)))
-        return 0.0;
-    for (i = 2; i + 2 < n; i++) {
-        const double *x = h->x_raw;
-        double d4 = x[i - 2] - 4 * x[i - 1] + 6 * x[i] - 4 * x[i + 1] + x[i + 2];
-        w[m++] = d4 * d4;
-    }
-    qsort(w, m, sizeof *w, cmp_double);
-    med = w[m / 2];
-    free(w);
-    return sqrt(med / (0.4549 * 70.0));
+    const double v = lf_d4_variance(h->x_raw, h->n, LF_D4_MEDIAN);
+    return h->n >= 9 && isfinite(v) ? sqrt(v) : 0.0;
 }
 
 void dg_stroke_analyse(const lf_history *h, dg_stroke *st)

@@ -12,12 +12,6 @@
 #include "lugrefit/fit.h"
 #include "lugrefit/replay.h"
 
-double dg_now(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
 
 void lf_diagnose_default_options(lf_diagnose_options *opt)
 {
@@ -172,7 +166,7 @@ int lf_diagnose(const lf_history *h, const lf_paramset *ps, const lf_diagnose_op
     lf_registry *own = NULL;
     const lf_registry *reg;
     const lf_model *m0;
-    double t0 = dg_now(), ssr = 0.0, theta0[DG_MAXP], ssr0, *F0 = NULL;
+    double t0 = lf_clock_seconds(), ssr = 0.0, theta0[DG_MAXP], ssr0, *F0 = NULL;
     unsigned char fixed[DG_MAXP];
     size_t i, j;
     int rc;
@@ -296,7 +290,7 @@ int lf_diagnose(const lf_history *h, const lf_paramset *ps, const lf_diagnose_op
     if ((rc = dg_between_checks(d, h, m0, theta0, ssr0, fixed, err)) != LF_OK)
         goto fail;
     verdict(d);
-    d->seconds = dg_now() - t0;
+    d->seconds = lf_clock_seconds() - t0;
     dg_fit_clear(&f0);
     free(F0);
     lf_registry_free(own);

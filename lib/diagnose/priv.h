@@ -127,7 +127,6 @@ int dg_candidates(lf_diagnosis *d, const lf_history *h, const lf_paramset *ps,
 
 /* ---- shared helpers ------------------------------------------------------ */
 
-double dg_now(void);
 int dg_counted(const lf_history *h, size_t i);
 lf_diag_finding *dg_add_finding(lf_diagnosis *d, const char *kind, lf_diag_severity sev,
                                 double value);

@@ -8,16 +8,14 @@
 
 #include "diagnose/priv.h"
 
-#define STICK_FRACTION 0.02 /* |v| below this × max|v|: sticking (as `compare`) */
 
 size_t dg_regime_masks(const lf_history *h, size_t bins, unsigned char **flp,
                        char (*names)[48], char (*groups)[16], double *lo, double *hi,
                        size_t maxreg)
 {
-    size_t n = h->n, i, k, nreg, last = 0, b;
-    double vmax = 0.0, thr, xmin = INFINITY, xmax = -INFINITY, t0 = h->t[0], t1 = h->t[n - 1];
-    int lastsign = 0;
-    unsigned char *fl;
+    size_t n = h->n, i, k, nreg, b;
+    double xmin = INFINITY, xmax = -INFINITY, t0 = h->t[0], t1 = h->t[n - 1];
+    unsigned char *fl, *base;
     enum { STICK, SLP, SLM, ACC, DEC, REV, EARLY, MID, LATE, NFIXED };
     static const char *const nm[NFIXED] = {"sticking",     "sliding +",     "sliding -",
                                            "accelerating", "decelerating",  "near reversal",
@@ -35,11 +33,9 @@ size_t dg_regime_masks(const lf_history *h, size_t bins, unsigned char **flp,
         return nreg;
     for (i = 0; i < n; i++)
         if (dg_counted(h, i)) {
-            vmax = fmax(vmax, fabs(h->v[i]));
             xmin = fmin(xmin, h->x[i]);
             xmax = fmax(xmax, h->x[i]);
         }
-    thr = STICK_FRACTION * vmax;
     for (k = 0; k < nreg; k++) {
         lo[k] = hi[k] = NAN;
         if (k < NFIXED) {
@@ -57,21 +53,23 @@ size_t dg_regime_masks(const lf_history *h, size_t bins, unsigned char **flp,
         lo[k] = t0 + (t1 - t0) * (double)(k - EARLY) / 3.0;
         hi[k] = t0 + (t1 - t0) * (double)(k - EARLY + 1) / 3.0;
     }
+    if (!(base = malloc(n))) {
+        free(fl);
+        return nreg;
+    }
+    lf_history_regimes(h, base); /* the motion regimes' one definition */
     for (i = 0; i < n; i++) {
         unsigned char *f = fl + i * nreg;
-        double v = h->v[i], frac;
+        const unsigned char r = base[i];
+        double frac;
         if (!dg_counted(h, i))
             continue;
-        if (!(vmax > 0) || fabs(v) < thr)
-            f[STICK] = 1;
-        else {
-            double vp = i > 0 ? fabs(h->v[i - 1]) : 0.0, vn = i + 1 < n ? fabs(h->v[i + 1]) : 0.0;
-            f[v > 0 ? SLP : SLM] = 1;
-            if (vn > vp)
-                f[ACC] = 1;
-            else if (vn < vp)
-                f[DEC] = 1;
-        }
+        f[STICK] = (r & LF_REGIME_STICKING) != 0;
+        f[SLP] = (r & LF_REGIME_SLIDING_POS) != 0;
+        f[SLM] = (r & LF_REGIME_SLIDING_NEG) != 0;
+        f[ACC] = (r & LF_REGIME_ACCELERATING) != 0;
+        f[DEC] = (r & LF_REGIME_DECELERATING) != 0;
+        f[REV] = (r & LF_REGIME_REVERSAL) != 0;
         frac = t1 > t0 ? (h->t[i] - t0) / (t1 - t0) : 0.0;
         f[frac < 1.0 / 3.0 ? EARLY : (frac < 2.0 / 3.0 ? MID : LATE)] = 1;
         if (bins && nreg > NFIXED && xmax > xmin) {
@@ -82,21 +80,7 @@ size_t dg_regime_masks(const lf_history *h, size_t bins, unsigned char **flp,
                 f[NFIXED + b] = 1;
         }
     }
-    /* near reversal: samples j-2 ... i+2 around each sign change j -> i of v
-     * (the definition of `compare`) */
-    for (i = 0; i < n; i++) {
-        int sg = h->v[i] > 0 ? 1 : (h->v[i] < 0 ? -1 : 0);
-        if (!sg)
-            continue;
-        if (lastsign && sg != lastsign) {
-            size_t a = last >= 2 ? last - 2 : 0, e = i + 2 < n ? i + 2 : n - 1;
-            for (k = a; k <= e; k++)
-                if (dg_counted(h, k))
-                    fl[k * nreg + REV] = 1;
-        }
-        lastsign = sg;
-        last = i;
-    }
+    free(base);
     *flp = fl;
     return nreg;
 }
@@ -163,7 +147,7 @@ int dg_regimes(lf_diagnosis *d, const lf_history *h, const double *resid, lf_err
                      g->lo, g->hi);
         else if (strcmp(g->name, "sticking") == 0)
             snprintf(where, sizeof where, "while sticking (|v| < %.0f %% of the peak velocity)",
-                     100.0 * STICK_FRACTION);
+                     100.0 * LF_REGIME_STICK_FRACTION);
         else if (strcmp(g->name, "near reversal") == 0)
             snprintf(where, sizeof where, "near reversals");
         else if (strcmp(g->group, "acceleration") == 0)

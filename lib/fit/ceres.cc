@@ -293,6 +293,13 @@ int solve(const lf_lsq_problem* pb, const lf_lsq_options* opt, double* u,
   so.minimizer_type = ceres::TRUST_REGION;
   so.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
   so.linear_solver_type = ceres::DENSE_QR;
+  // Bounds: every trust-region step of a bounded problem is followed by a
+  // projected (Armijo) line search by default — two to four more
+  // evaluations per iteration (each with its Jacobian under the default
+  // cubic interpolation), the bulk of a fit whose σ1 or σ2 sits on its
+  // bound at 0.  Without it the step is clamped into the box
+  // (ParameterBlock::Plus) and judged like any other trust-region step.
+  so.max_num_line_search_step_size_iterations = 0;
   so.logging_type = ceres::SILENT;
   so.minimizer_progress_to_stdout = false;
   so.max_num_iterations = opt->max_iterations;

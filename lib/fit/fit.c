@@ -14,7 +14,6 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "core/clock.h"
 #include "fit/priv.h"
 #include "lugrefit/replay.h"
 
@@ -37,6 +36,16 @@
 #define LF_FIT_REF_FS 1.1
 #define LF_FIT_REF_PRESLIDE 1e-3
 #define LF_FIT_REF_VS 0.1
+/* The local stage stops once an iteration lowers the SSR by less than this
+ * fraction of the residual variance σ² = SSR/(n − p): the estimates then
+ * move by far less than a standard error (what is left of a linearly
+ * converging run is a few times the last step: ~2 % of one), and a
+ * large-residual fit (a model far from the data, whose Gauss-Newton steps
+ * converge only linearly) does not crawl on for dozens of iterations that
+ * change nothing the data can tell.  The relative tolerance is this over
+ * n − p, never below 1e-12. */
+#define LF_FIT_SSR_RESOLUTION 1e-4
+#define LF_FIT_MIN_FTOL 1e-12
 /* a parameter ends on a bound when it is within this fraction of its range */
 #define LF_FIT_AT_BOUND 1e-6
 
@@ -175,6 +184,9 @@ static int setup(fitrun *fr, lf_error *err)
     lf_fitter_default_options(&fr->fopt);
     fr->fopt.max_iterations =
         fr->opt.max_iterations > 0 ? fr->opt.max_iterations : LF_FIT_DEFAULT_ITERATIONS;
+    fr->fopt.function_tolerance =
+        fmax(LF_FIT_MIN_FTOL, LF_FIT_SSR_RESOLUTION / (double)(lf_objective_nres(fr->o) -
+                                                               lf_objective_nfree(fr->o)));
     fr->fopt.variant = fr->variant;
     fr->fopt.progress = fr->opt.progress;
     fr->fopt.progress_ctx = fr->opt.progress_ctx;
@@ -233,18 +245,11 @@ static int global_stage(fitrun *fr, lf_error *err)
     return LF_OK;
 }
 
-/* the model-free noise floor's SSR (NaN when a history has no estimate) */
+/* the model-free noise floor's SSR (NaN when no history has an estimate) */
 static double floor_ssr_of(const fitrun *fr)
 {
-    double s = 0.0;
-    size_t f;
-    for (f = 0; f < fr->nh; f++) {
-        double nf = lf_force_noise_estimate(fr->h[f]);
-        s = isfinite(s) && isfinite(nf) ? s + lf_objective_weight(fr->o, f) * nf * nf *
-                                                  (double)lf_history_count(fr->h[f])
-                                        : NAN;
-    }
-    return s;
+    const double e = lf_force_noise_pooled(fr->h, fr->nh, fr->opt.weights);
+    return e * e * (double)lf_objective_nres(fr->o);
 }
 
 /* Keeps u if it is the best point so far. */
@@ -571,38 +576,4 @@ int lf_fit_profile(const lf_model *m, const lf_history *const *h, size_t nh,
     }
     lf_paramset_free(start);
     return LF_OK;
-}
-
-static int cmp_double(const void *a, const void *b)
-{
-    double x = *(const double *)a, y = *(const double *)b;
-    return (x > y) - (x < y);
-}
-
-double lf_force_noise_estimate(const lf_history *h)
-{
-    size_t i, m = 0;
-    double *w, *tmp, cap, ms = 0.0;
-    if (!h || !h->f || h->n < 5)
-        return NAN;
-    w = malloc(h->n * sizeof *w);
-    tmp = malloc(h->n * sizeof *tmp);
-    if (!w || !tmp) {
-        free(w);
-        free(tmp);
-        return NAN;
-    }
-    for (i = 2; i + 2 < h->n; i++) {
-        const double *f = h->f;
-        double d4 = f[i - 2] - 4 * f[i - 1] + 6 * f[i] - 4 * f[i + 1] + f[i + 2];
-        w[m++] = d4 * d4;
-    }
-    memcpy(tmp, w, m * sizeof *tmp);
-    qsort(tmp, m, sizeof *tmp, cmp_double);
-    cap = 25.0 * tmp[m / 2];
-    for (i = 0; i < m; i++)
-        ms += (cap > 0 && w[i] > cap) ? cap : w[i];
-    free(w);
-    free(tmp);
-    return sqrt(ms / (double)m / 70.0);
 }

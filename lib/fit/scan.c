@@ -447,12 +447,6 @@ void lf_scan_default_options(lf_scan_options *opt)
     opt->progress_ctx = NULL;
 }
 
-static double scan_clock(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
 
 int lf_scan_evaluate(lf_scan_result *r, const lf_history *h, const lf_scan_options *opt,
                      lf_error *err)
@@ -474,7 +468,7 @@ int lf_scan_evaluate(lf_scan_result *r, const lf_history *h, const lf_scan_optio
         o = *opt;
     else
         lf_scan_default_options(&o);
-    t0 = scan_clock();
+    t0 = lf_clock_seconds();
     np = r->model->np;
     ncell = r->n0 * r->n1;
     chunk = o.chunk ? o.chunk : SCAN_DEFAULT_CHUNK;
@@ -524,7 +518,7 @@ int lf_scan_evaluate(lf_scan_result *r, const lf_history *h, const lf_scan_optio
     r->n_samples = lf_history_count(h);
     if ((rc = lf_scan_result_minima(r, err)) != LF_OK)
         goto done;
-    r->seconds = scan_clock() - t0;
+    r->seconds = lf_clock_seconds() - t0;
     r->evaluated = 1;
 done:
     free(P);

@@ -7,6 +7,8 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include <jansson.h>
+
 #include "lugrefit/units.h"
 
 char *lf_format_double(char *buf, size_t cap, double x)
@@ -33,7 +35,7 @@ char *lf_format_double(char *buf, size_t cap, double x)
 
 /* jansson's spelling of a real: a '.' or an exponent, no '+' and no leading
  * zeros in the exponent */
-static size_t json_real(double x, char *out, size_t cap)
+static size_t real_spelling(double x, char *out, size_t cap)
 {
     char t[48], *e;
     size_t n;
@@ -86,7 +88,7 @@ void lf_json_shorten_reals(char *text)
                 memcpy(tok, r, len);
                 tok[len] = '\0';
                 x = strtod(tok, NULL);
-                n = json_real(x, tok, sizeof tok);
+                n = real_spelling(x, tok, sizeof tok);
                 if (n <= len && isfinite(x)) {
                     memcpy(w, tok, n);
                     w += n;
@@ -102,4 +104,27 @@ void lf_json_shorten_reals(char *text)
         }
     }
     *w = '\0';
+}
+
+json_t *lf_json_number(double v) { return isfinite(v) ? json_real(v) : json_null(); }
+
+int lf_json_set(json_t *o, const char *key, json_t *value)
+{
+    return !value || json_object_set_new(o, key, value) != 0;
+}
+
+int lf_json_write(FILE *fp, json_t *root, int indent, lf_error *err)
+{
+    char *text;
+    int bad;
+    if (!root)
+        return lf_error_set(err, LF_EINTERNAL, "out of memory");
+    text = json_dumps(root, (indent ? JSON_INDENT(2) : 0) | JSON_REAL_PRECISION(17));
+    json_decref(root);
+    if (!text)
+        return lf_error_set(err, LF_EINTERNAL, "out of memory");
+    lf_json_shorten_reals(text);
+    bad = fputs(text, fp) < 0 || fputc('\n', fp) == EOF || fflush(fp) != 0 || ferror(fp);
+    free(text);
+    return bad ? lf_error_set(err, LF_ECANTCREAT, "cannot write the JSON output") : LF_OK;
 }

@@ -7,9 +7,11 @@
  * in report.h.  Several histories of one fit share the parameters, so
  * their SSR grids are summed.
  */
+#include "io/numfmt.h"
 #include "report/priv.h"
 
 #include <errno.h>
+#include <jansson.h>
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -24,8 +26,9 @@
 #include "lugrefit/params.h"
 #include "lugrefit/replay.h"
 #include "lugrefit/scan.h"
+#include "lugrefit/units.h"
 
-#define N_PER_KIP 4448.2216152605
+#define N_PER_KIP LF_KIP_N
 #define NSURF 4
 #define SURF_N1D 31
 #define SURF_N2D 25
@@ -73,36 +76,6 @@ static void fmt_g(char *buf, size_t size, int prec, double v)
         snprintf(buf, size, "–");
 }
 
-static void json_str(FILE *fp, const char *s)
-{
-    fputc('"', fp);
-    for (; s && *s; s++) {
-        unsigned char c = (unsigned char)*s;
-        if (c == '"' || c == '\\')
-            fprintf(fp, "\\%c", c);
-        else if (c == '\n')
-            fputs("\\n", fp);
-        else if (c == '\t')
-            fputs("\\t", fp);
-        else if (c < 0x20)
-            fprintf(fp, "\\u%04x", c);
-        else
-            fputc(c, fp);
-    }
-    fputc('"', fp);
-}
-
-static void json_num(FILE *fp, double v)
-{
-    char buf[40];
-    if (!isfinite(v)) {
-        fputs("null", fp);
-        return;
-    }
-    rp_num_exact(buf, sizeof buf, v);
-    fputs(buf, fp);
-}
-
 static double max_abs_v(const lf_history *const *h, size_t nh)
 {
     size_t f, i;
@@ -114,20 +87,10 @@ static double max_abs_v(const lf_history *const *h, size_t nh)
     return m;
 }
 
-/* The force-noise level of several files together: rms of the per-file
- * estimates weighted by their sample counts (NaN when none is known). */
+/* The force-noise level of several files together (history.h). */
 static double combined_noise(const lf_history *const *h, size_t nh)
 {
-    size_t f, nn = 0;
-    double s = 0.0;
-    for (f = 0; f < nh; f++) {
-        double e = lf_force_noise_estimate(h[f]);
-        if (isfinite(e)) {
-            s += e * e * (double)h[f]->n;
-            nn += h[f]->n;
-        }
-    }
-    return nn ? sqrt(s / (double)nn) : NAN;
+    return lf_force_noise_pooled(h, nh, NULL);
 }
 
 static int check_fit_args(const lf_fit_result *r, const lf_history *const *h, size_t nh,
@@ -1089,41 +1052,15 @@ done:
 static const char *const REGIME[LF_REPORT_NREGIMES] = {"sticking", "sliding +", "sliding -",
                                                        "near reversal"};
 
-/* Regime flags of every sample: bit k set when the sample is in regime k
- * (counted samples only; 0 for the others). */
+/* Regime flags of every sample (history.h; bit k = regime k of REGIME[]:
+ * sticking 1, sliding + 2, sliding − 4, near a reversal 8). */
 static int regime_flags(const lf_history *h, unsigned char *fl)
 {
-    size_t i, n = h->n, last = 0;
-    double vmax = 0.0, thr;
-    int lastsign = 0;
-    for (i = 0; i < n; i++)
-        if ((!h->mask || h->mask[i]) && isfinite(h->v[i]))
-            vmax = fmax(vmax, fabs(h->v[i]));
-    thr = 0.02 * vmax;
-    for (i = 0; i < n; i++) {
-        double v = h->v[i];
-        fl[i] = 0;
-        if ((h->mask && !h->mask[i]) || !isfinite(v))
-            continue;
-        if (!(vmax > 0) || fabs(v) < thr)
-            fl[i] = 1;
-        else
-            fl[i] = v > 0 ? 2 : 4;
-    }
-    /* near reversal: from j-2 to i+2 around each sign change j -> i */
-    for (i = 0; i < n; i++) {
-        int sg = h->v[i] > 0 ? 1 : (h->v[i] < 0 ? -1 : 0);
-        if (!sg)
-            continue;
-        if (lastsign && sg != lastsign) {
-            size_t a = last >= 2 ? last - 2 : 0, b = i + 2 < n ? i + 2 : n - 1, k;
-            for (k = a; k <= b; k++)
-                if (fl[k])
-                    fl[k] |= 8;
-        }
-        lastsign = sg;
-        last = i;
-    }
+    size_t i;
+    lf_history_regimes(h, fl);
+    for (i = 0; i < h->n; i++)
+        fl[i] &= LF_REGIME_STICKING | LF_REGIME_SLIDING_POS | LF_REGIME_SLIDING_NEG |
+                 LF_REGIME_REVERSAL;
     return LF_OK;
 }
 
@@ -1192,48 +1129,60 @@ done:
     return rc;
 }
 
-static void compare_json(FILE *fp, const lf_history *h, const lf_compare_stats *st,
-                         const char *const *names, const lf_paramset *const *sets, size_t nsets)
+static int compare_json(FILE *fp, const lf_history *h, const lf_compare_stats *st,
+                        const char *const *names, const lf_paramset *const *sets, size_t nsets,
+                        lf_error *err)
 {
+    json_t *root = json_object(), *arr = json_array();
     size_t s, k;
-    fputs("{\"data\": ", fp);
-    if (h->source)
-        json_str(fp, h->source);
-    else
-        fputs("null", fp);
-    fprintf(fp, ", \"n\": %zu, \"noise_estimate\": ", st[0].n);
-    json_num(fp, st[0].noise);
-    fputs(", \"sets\": [", fp);
-    for (s = 0; s < nsets; s++) {
+    int bad = !root || !arr;
+    if (bad) {
+        json_decref(root);
+        json_decref(arr);
+        return lf_error_set(err, LF_EINTERNAL, "out of memory");
+    }
+    bad |= lf_json_set(root, "data", h->source ? json_string(h->source) : json_null());
+    bad |= lf_json_set(root, "n", json_integer((json_int_t)st[0].n));
+    bad |= lf_json_set(root, "noise_estimate", lf_json_number(st[0].noise));
+    for (s = 0; s < nsets && !bad; s++) {
+        json_t *o = json_object(), *reg = json_array();
         char def[32];
         snprintf(def, sizeof def, "set %zu", s + 1);
-        fputs(s ? ", {\"name\": " : "{\"name\": ", fp);
-        json_str(fp, names && names[s] ? names[s] : def);
-        fputs(", \"model\": ", fp);
-        json_str(fp, sets[s]->model->name);
-        fprintf(fp, ", \"k\": %zu, \"n\": %zu, \"ssr\": ", st[s].k, st[s].n);
-        json_num(fp, st[s].ssr);
-        fputs(", \"rms\": ", fp);
-        json_num(fp, st[s].rms);
-        fputs(", \"rel_rms\": ", fp);
-        json_num(fp, st[s].rel_rms);
-        fputs(", \"aic\": ", fp);
-        json_num(fp, st[s].aic);
-        fputs(", \"bic\": ", fp);
-        json_num(fp, st[s].bic);
-        fputs(", \"rms_over_noise\": ", fp);
-        json_num(fp, st[s].rms_over_noise);
-        fputs(", \"regimes\": [", fp);
-        for (k = 0; k < LF_REPORT_NREGIMES; k++) {
-            fprintf(fp, "%s{\"name\": ", k ? ", " : "");
-            json_str(fp, st[s].regime_name[k]);
-            fprintf(fp, ", \"n\": %zu, \"rms\": ", st[s].regime_n[k]);
-            json_num(fp, st[s].regime_rms[k]);
-            fputc('}', fp);
+        if (!o || !reg) {
+            json_decref(o);
+            json_decref(reg);
+            bad = 1;
+            break;
         }
-        fputs("]}", fp);
+        bad |= lf_json_set(o, "name", json_string(names && names[s] ? names[s] : def));
+        bad |= lf_json_set(o, "model", json_string(sets[s]->model->name));
+        bad |= lf_json_set(o, "k", json_integer((json_int_t)st[s].k));
+        bad |= lf_json_set(o, "n", json_integer((json_int_t)st[s].n));
+        bad |= lf_json_set(o, "ssr", lf_json_number(st[s].ssr));
+        bad |= lf_json_set(o, "rms", lf_json_number(st[s].rms));
+        bad |= lf_json_set(o, "rel_rms", lf_json_number(st[s].rel_rms));
+        bad |= lf_json_set(o, "aic", lf_json_number(st[s].aic));
+        bad |= lf_json_set(o, "bic", lf_json_number(st[s].bic));
+        bad |= lf_json_set(o, "rms_over_noise", lf_json_number(st[s].rms_over_noise));
+        for (k = 0; k < LF_REPORT_NREGIMES && !bad; k++) {
+            json_t *g = json_object();
+            bad |= !g;
+            if (!g)
+                break;
+            bad |= lf_json_set(g, "name", json_string(st[s].regime_name[k]));
+            bad |= lf_json_set(g, "n", json_integer((json_int_t)st[s].regime_n[k]));
+            bad |= lf_json_set(g, "rms", lf_json_number(st[s].regime_rms[k]));
+            bad |= json_array_append_new(reg, g) != 0;
+        }
+        bad |= lf_json_set(o, "regimes", reg);
+        bad |= json_array_append_new(arr, o) != 0;
     }
-    fputs("]}\n", fp);
+    bad |= lf_json_set(root, "sets", arr);
+    if (bad) {
+        json_decref(root);
+        return lf_error_set(err, LF_EINTERNAL, "out of memory");
+    }
+    return lf_json_write(fp, root, 0, err);
 }
 
 /* One table row: label, then per set a value printed by fmt, '*' on the
@@ -1358,9 +1307,10 @@ int lf_report_compare(FILE *fp, const lf_history *h, const lf_paramset *const *s
             lf_error_prefix(err, names && names[s] ? names[s] : def);
             goto done;
         }
-    if (json)
-        compare_json(fp, h, st, names, sets, nsets);
-    else if ((rc = compare_text(fp, h, st, names, sets, nsets, err)) != LF_OK)
+    if (json) {
+        if ((rc = compare_json(fp, h, st, names, sets, nsets, err)) != LF_OK)
+            goto done;
+    } else if ((rc = compare_text(fp, h, st, names, sets, nsets, err)) != LF_OK)
         goto done;
     rc = rp_stream_check(fp, err);
 done:

@@ -1,6 +1,8 @@
 /* lugrefit — residual surfaces as CSV and as the `surface --json` document. */
+#include "io/numfmt.h"
 #include "report/priv.h"
 
+#include <jansson.h>
 #include <math.h>
 #include <string.h>
 
@@ -57,123 +59,104 @@ int lf_report_surface_csv_write(const char *path, const lf_scan_result *r, lf_er
     return lf_atomic_commit(a, err);
 }
 
-/* A JSON string literal (names and units are plain ASCII, but escape
- * anyway). */
-static void json_str(FILE *fp, const char *s)
+static json_t *json_axis(const lf_scan_result *r, size_t k)
 {
-    fputc('"', fp);
-    for (; *s; s++) {
-        unsigned char ch = (unsigned char)*s;
-        if (ch == '"' || ch == '\\')
-            fprintf(fp, "\\%c", ch);
-        else if (ch < 0x20)
-            fprintf(fp, "\\u%04x", ch);
-        else
-            fputc(ch, fp);
-    }
-    fputc('"', fp);
-}
-
-/* A JSON number; null for NaN/inf (JSON has neither). */
-static void json_num(FILE *fp, double v)
-{
-    char buf[32];
-    if (!isfinite(v)) {
-        fputs("null", fp);
-        return;
-    }
-    rp_num_exact(buf, sizeof buf, v);
-    fputs(buf, fp);
-}
-
-static void json_axis(FILE *fp, const lf_scan_result *r, size_t k)
-{
+    json_t *o = json_object(), *vals = json_array();
     size_t q;
-    fputs("{\"name\": ", fp);
-    json_str(fp, r->axis[k].name);
-    fputs(", \"unit\": ", fp);
-    json_str(fp, rp_axis_unit(r, k));
-    fputs(", \"lo\": ", fp);
-    json_num(fp, r->axis[k].lo);
-    fputs(", \"hi\": ", fp);
-    json_num(fp, r->axis[k].hi);
-    fprintf(fp, ", \"n\": %zu, \"log\": %s, \"values\": [", r->axis[k].n,
-            r->axis[k].log ? "true" : "false");
-    for (q = 0; q < r->axis[k].n; q++) {
-        if (q)
-            fputs(", ", fp);
-        json_num(fp, r->values[k][q]);
+    int bad = !o || !vals;
+    for (q = 0; !bad && q < r->axis[k].n; q++)
+        bad |= json_array_append_new(vals, lf_json_number(r->values[k][q])) != 0;
+    if (bad) {
+        json_decref(o);
+        json_decref(vals);
+        return NULL;
     }
-    fputs("]}", fp);
+    bad |= lf_json_set(o, "name", json_string(r->axis[k].name));
+    bad |= lf_json_set(o, "unit", json_string(rp_axis_unit(r, k)));
+    bad |= lf_json_set(o, "lo", lf_json_number(r->axis[k].lo));
+    bad |= lf_json_set(o, "hi", lf_json_number(r->axis[k].hi));
+    bad |= lf_json_set(o, "n", json_integer((json_int_t)r->axis[k].n));
+    bad |= lf_json_set(o, "log", json_boolean(r->axis[k].log));
+    bad |= lf_json_set(o, "values", vals);
+    if (bad) {
+        json_decref(o);
+        return NULL;
+    }
+    return o;
 }
 
 int lf_report_surface_json(FILE *fp, const lf_scan_result *r, lf_error *err)
 {
     size_t i, j, k, np;
-    int rc, first;
+    json_t *root, *grid, *held, *ssr, *minima;
+    int rc, bad;
     if (!fp)
         return lf_error_set(err, LF_EINTERNAL, "lf_report_surface_json: NULL stream");
     if ((rc = rp_result_check(r, "lf_report_surface_json", err)) != LF_OK)
         return rc;
     np = r->model->np;
-
-    fprintf(fp, "{\"grid\": {\"dims\": %zu, \"model\": ", r->ndim);
-    json_str(fp, r->model->name);
-    fputs(", \"x\": ", fp);
-    json_axis(fp, r, 0);
-    if (r->ndim == 2) {
-        fputs(", \"y\": ", fp);
-        json_axis(fp, r, 1);
+    root = json_object();
+    grid = json_object();
+    held = json_object();
+    ssr = json_array();
+    minima = json_array();
+    bad = !root || !grid || !held || !ssr || !minima;
+    if (bad) {
+        json_decref(root);
+        json_decref(grid);
+        json_decref(held);
+        json_decref(ssr);
+        json_decref(minima);
+        return lf_error_set(err, LF_EINTERNAL, "out of memory");
     }
-    fputs(", \"held\": {", fp);
-    first = 1;
-    for (k = 0; k < np; k++) {
-        if ((int)k == r->index[0] || (r->ndim == 2 && (int)k == r->index[1]))
-            continue;
-        if (!first)
-            fputs(", ", fp);
-        first = 0;
-        json_str(fp, r->model->param[k].name);
-        fputs(": ", fp);
-        json_num(fp, r->base[k]);
+    bad |= lf_json_set(grid, "dims", json_integer((json_int_t)r->ndim));
+    bad |= lf_json_set(grid, "model", json_string(r->model->name));
+    bad |= lf_json_set(grid, "x", json_axis(r, 0));
+    if (r->ndim == 2)
+        bad |= lf_json_set(grid, "y", json_axis(r, 1));
+    for (k = 0; k < np; k++)
+        if (!((int)k == r->index[0] || (r->ndim == 2 && (int)k == r->index[1])))
+            bad |= lf_json_set(held, r->model->param[k].name, lf_json_number(r->base[k]));
+    bad |= lf_json_set(grid, "held", held);
+    bad |= lf_json_set(root, "grid", grid);
+    bad |= lf_json_set(root, "n", json_integer((json_int_t)r->n_samples));
+    bad |= lf_json_set(root, "seconds", lf_json_number(r->seconds));
+    bad |= lf_json_set(root, "ssr_unit", json_string("N^2"));
+    for (i = 0; i < r->n0 && !bad; i++) {
+        json_t *row = json_array();
+        bad |= !row;
+        for (j = 0; j < r->n1 && !bad; j++)
+            bad |= json_array_append_new(row, lf_json_number(r->ssr[i * r->n1 + j])) != 0;
+        bad |= !row || json_array_append_new(ssr, row) != 0;
     }
-    fprintf(fp, "}}, \"n\": %zu, \"seconds\": ", r->n_samples);
-    json_num(fp, r->seconds);
-    fputs(", \"ssr_unit\": \"N^2\", \"ssr\": [", fp);
-    for (i = 0; i < r->n0; i++) {
-        fputs(i ? ", [" : "[", fp);
-        for (j = 0; j < r->n1; j++) {
-            if (j)
-                fputs(", ", fp);
-            json_num(fp, r->ssr[i * r->n1 + j]);
-        }
-        fputc(']', fp);
-    }
-    fputs("], \"minima\": [", fp);
-    for (k = 0; k < r->n_minima; k++) {
+    bad |= lf_json_set(root, "ssr", ssr);
+    for (k = 0; k < r->n_minima && !bad; k++) {
         const lf_scan_minimum *m = &r->minima[k];
-        if (k)
-            fputs(", ", fp);
-        fputc('{', fp);
-        json_str(fp, r->axis[0].name);
-        fputs(": ", fp);
-        json_num(fp, r->values[0][m->i]);
-        if (r->ndim == 2) {
-            fputs(", ", fp);
-            json_str(fp, r->axis[1].name);
-            fputs(": ", fp);
-            json_num(fp, r->values[1][m->j]);
+        json_t *o = json_object(), *idx = json_array();
+        bad |= !o || !idx;
+        if (bad) {
+            json_decref(o);
+            json_decref(idx);
+            break;
         }
-        fputs(", \"ssr\": ", fp);
-        json_num(fp, m->ssr);
-        fputs(", \"rms\": ", fp);
-        json_num(fp, r->n_samples ? sqrt(m->ssr / (double)r->n_samples) : NAN);
-        fprintf(fp, ", \"on_edge\": %s, \"cells\": %zu, \"index\": [%zu", m->on_edge ? "true" : "false",
-                m->cells, m->i);
+        bad |= lf_json_set(o, r->axis[0].name, lf_json_number(r->values[0][m->i]));
         if (r->ndim == 2)
-            fprintf(fp, ", %zu", m->j);
-        fputs("]}", fp);
+            bad |= lf_json_set(o, r->axis[1].name, lf_json_number(r->values[1][m->j]));
+        bad |= lf_json_set(o, "ssr", lf_json_number(m->ssr));
+        bad |= lf_json_set(o, "rms", lf_json_number(r->n_samples ? sqrt(m->ssr / (double)r->n_samples)
+                                                              : NAN));
+        bad |= lf_json_set(o, "on_edge", json_boolean(m->on_edge));
+        bad |= lf_json_set(o, "cells", json_integer((json_int_t)m->cells));
+        bad |= json_array_append_new(idx, json_integer((json_int_t)m->i)) != 0;
+        if (r->ndim == 2)
+            bad |= json_array_append_new(idx, json_integer((json_int_t)m->j)) != 0;
+        bad |= lf_json_set(o, "index", idx);
+        bad |= json_array_append_new(minima, o) != 0;
     }
-    fputs("]}\n", fp);
-    return rp_stream_check(fp, err);
+    bad |= lf_json_set(root, "minima", minima);
+    if (bad) {
+        json_decref(root);
+        return lf_error_set(err, LF_EINTERNAL, "out of memory");
+    }
+    return lf_json_write(fp, root, 0, err);
 }

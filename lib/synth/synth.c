@@ -21,6 +21,7 @@
 #include <gsl/gsl_spline.h>
 
 #include "lugrefit/replay.h"
+#include "lugrefit/units.h"
 #include "synth/priv.h"
 
 #define SYNTH_MAX_SAMPLES ((size_t)100000000)
@@ -111,7 +112,7 @@ void lf_synth_default_options(lf_synth_options *opt)
     opt->program = "thesis";
     opt->duration = 50.0;
     opt->rate = 200.0;
-    opt->amplitude = 0.2 * 0.0254;
+    opt->amplitude = 0.2 * LF_INCH_M;
     opt->frequency = 0.5;
     opt->f0 = 0.1;
     opt->f1 = 1.0;

@@ -211,9 +211,6 @@ LF_API int lf_fit_profile(const lf_model *m, const lf_history *const *h, size_t 
                    const lf_fit_result *base, const char *name, double lo, double hi,
                    size_t npts, int log, double *values, double *ssr, lf_error *err);
 
-/* A model-free estimate of the measured force's white-noise level [N],
- * from its fourth differences (var(d4) = 70σ²), robust to the signal. */
-LF_API double lf_force_noise_estimate(const lf_history *h);
 
 #ifdef __cplusplus
 }

@@ -139,6 +139,38 @@ int lf_history_window(lf_history *h, double t0, double t1, lf_error *err);
  * state must still be stepped through them.  LF_EDATA if none remain. */
 int lf_history_max_stroke(lf_history *h, double max_abs, lf_error *err);
 
+/* The motion regimes: flags per sample, in the bits below.  Sticking:
+ * |v| below LF_REGIME_STICK_FRACTION of the fastest |v| (of the counted
+ * samples); sliding either way: the rest, by the sign of v (the three
+ * partition the counted samples), and accelerating / decelerating by
+ * whether |v| grows or falls from the sample before to the one after;
+ * near a reversal: the samples from two before to two after each sign
+ * change of v.  Samples that do not count (mask) get 0. */
+enum {
+    LF_REGIME_STICKING = 1,
+    LF_REGIME_SLIDING_POS = 2,
+    LF_REGIME_SLIDING_NEG = 4,
+    LF_REGIME_REVERSAL = 8,
+    LF_REGIME_ACCELERATING = 16,
+    LF_REGIME_DECELERATING = 32
+};
+#define LF_REGIME_STICK_FRACTION 0.02
+
+/* flags: h->n values, filled.  h and flags must not be NULL. */
+void lf_history_regimes(const lf_history *h, unsigned char *flags);
+
+/* A model-free estimate of the measured force's white-noise level [N],
+ * from its fourth differences (var(d4) = 70σ², each d4² capped at 25
+ * times their median so that the signal's reversals and spikes do not
+ * count).  NaN without a force channel or below 5 samples. */
+double lf_force_noise_estimate(const lf_history *h);
+
+/* The noise level of several histories together [N]: the rms of their
+ * estimates weighted by their counted samples (and by weights[f] when
+ * weights is not NULL: a weighted objective's residual scale), over the
+ * histories that have one; NaN when none has. */
+double lf_force_noise_pooled(const lf_history *const *h, size_t nh, const double *weights);
+
 #ifdef __cplusplus
 }
 #endif

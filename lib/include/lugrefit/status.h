@@ -57,6 +57,10 @@ void lf_error_clear(lf_error *err);
 /* Prepends "prefix: " to an existing message (e.g. a file name).  NULL-safe. */
 void lf_error_prefix(lf_error *err, const char *prefix);
 
+/* Seconds on a monotonic clock (CLOCK_MONOTONIC), for durations only: the
+ * library's one clock.  Thread-safe. */
+double lf_clock_seconds(void);
+
 /* The library version string, e.g. "0.1.0"; static, never NULL. */
 const char *lf_version(void);
 

@@ -26,6 +26,7 @@ typedef enum {
 
 #define LF_LBF_N 4.4482216152605      /* one pound-force in newtons (exact) */
 #define LF_INCH_M 0.0254              /* one inch in metres (exact) */
+#define LF_KIP_N (1000.0 * LF_LBF_N)  /* one kip (1000 lbf) in newtons (exact) */
 #define LF_G_MS2 9.80665              /* standard gravity [m/s²] (exact) */
 
 /* Looks a unit name up.  Matching is exact for the SI prefixes (so "mm" and

@@ -14,12 +14,6 @@
 #include "lugrefit/replay.h"
 #include "lugrefit/synth.h"
 
-static double now_s(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
 
 static int cmp_double(const void *a, const void *b)
 {
@@ -38,15 +32,15 @@ static int time_replays(const lf_model *m, const double *p, const lf_history *h,
     double ssr = 0.0;
     int rc;
     for (k = 0; k < repeats; k++) {
-        double t0 = now_s();
+        double t0 = lf_clock_seconds();
         if ((rc = lf_replay(m, p, h, F, NULL, err)) != LF_OK)
             return rc;
-        T[k] = (now_s() - t0) / (double)n * 1e9;
+        T[k] = (lf_clock_seconds() - t0) / (double)n * 1e9;
         *sink += F[n - 1];
-        t0 = now_s();
+        t0 = lf_clock_seconds();
         if ((rc = lf_replay_ssr(m, p, h, &ssr, NULL, err)) != LF_OK)
             return rc;
-        S[k] = (now_s() - t0) / (double)n * 1e9;
+        S[k] = (lf_clock_seconds() - t0) / (double)n * 1e9;
         *sink += ssr;
     }
     qsort(T, repeats, sizeof *T, cmp_double);
@@ -58,10 +52,10 @@ static int time_replays(const lf_model *m, const double *p, const lf_history *h,
         *q3 = T[(3 * repeats) / 4];
     *ssr_ns = S[repeats / 2];
     for (k = 0; k < repeats; k++) {
-        double t0 = now_s();
+        double t0 = lf_clock_seconds();
         if ((rc = lf_replay_jacobian(m, p, h, F, dF, err)) != LF_OK)
             return rc;
-        T[k] = (now_s() - t0) / (double)n * 1e9;
+        T[k] = (lf_clock_seconds() - t0) / (double)n * 1e9;
         *sink += dF[n * LF_P_NBASE - 1];
     }
     qsort(T, repeats, sizeof *T, cmp_double);
@@ -154,12 +148,12 @@ int lf_bench_run(const lf_bench_options *opt_in, lf_bench_result *res, lf_error 
             goto done;
         }
         for (k = 0; k < reps; k++) {
-            double t0 = now_s();
+            double t0 = lf_clock_seconds();
             if ((rc = lf_replay_ssr_batch(m, P, opt.sets, h, B, err)) != LF_OK) {
                 free(B);
                 goto done;
             }
-            T[k] = (now_s() - t0) / ((double)n * (double)opt.sets) * 1e9;
+            T[k] = (lf_clock_seconds() - t0) / ((double)n * (double)opt.sets) * 1e9;
             sink += B[0];
         }
         free(B);
@@ -173,10 +167,10 @@ int lf_bench_run(const lf_bench_options *opt_in, lf_bench_result *res, lf_error 
         hs[0] = h;
         for (k = 0; k < reps; k++) {
             lf_fit_result *fr = NULL;
-            double t0 = now_s();
+            double t0 = lf_clock_seconds();
             if ((rc = lf_fit(m, hs, 1, NULL, &fr, err)) != LF_OK)
                 goto done;
-            T[k] = now_s() - t0;
+            T[k] = lf_clock_seconds() - t0;
             sink += fr->rms;
             lf_fit_result_free(fr);
         }

@@ -1,0 +1,47 @@
+#!/usr/bin/env bash
+# Whole-process timing of `lugrefit diagnose` on a synthetic 12,000-sample
+# test (60 s at 200 Hz, the thesis's 13-kip device with a thermal fade,
+# 266 N of force noise), diagnosed at the base model's fit: process start,
+# CSV read, the diagnosis of all twelve catalogue effects, output.  With a
+# second binary (a baseline build) both run alternately in the same
+# session; prints the medians and quartiles of N runs each, their ratio,
+# and whether the two diagnoses name the same effect first.
+# usage: tools/bench-diagnose.sh LUGREFIT_BIN [BASELINE_BIN] [N]
+set -eu
+BIN=${1:?usage: bench-diagnose.sh LUGREFIT_BIN [BASELINE_BIN] [N]}
+BASE=${2:-}
+N=${3:-11}
+W=$(mktemp -d)
+trap 'rm -rf "$W"' EXIT
+cat >"$W/p.json" <<'J'
+{"format": "lugrefit-params/1", "model": "lugre+thermal",
+ "parameters": {"sigma0": {"value": 1.5762e9}, "sigma1": {"value": 2.0e5},
+  "sigma2": {"value": 1.7513e5}, "Fc": {"value": 53240}, "Fs": {"value": 62275},
+  "vs": {"value": 0.003048}, "fade": {"value": 3e-6}, "tau": {"value": 60}}}
+J
+"$BIN" synth --params "$W/p.json" --model lugre+thermal --duration 59.995 --rate 200 \
+    --noise 266N --seed 5 -o "$W/t.csv" 2>/dev/null
+"$BIN" fit "$W/t.csv" -o "$W/base.json" --quiet 2>/dev/null
+one() { # BIN TAG
+    local s e
+    s=$(date +%s.%N)
+    "$1" diagnose "$W/t.csv" --params "$W/base.json" --json >"$W/$2.json" 2>/dev/null
+    e=$(date +%s.%N)
+    awk -v s="$s" -v e="$e" 'BEGIN {print e - s}' >>"$W/$2.times"
+}
+for _ in $(seq "$N"); do
+    one "$BIN" new
+    [ -n "$BASE" ] && one "$BASE" base
+done
+stats() { sort -g "$1" | awk '{a[NR]=$1} END {printf "%.4f %.4f %.4f", a[int((NR+1)/2)], a[int((NR+3)/4)], a[int((3*NR+1)/4)]}'; }
+first() { python3 -c "import json,sys; d=json.load(open(sys.argv[1])); print(d['candidates'][0]['effect'] if d['candidates'] else '-')" "$1"; }
+for tag in new base; do
+    [ -f "$W/$tag.times" ] || continue
+    set -- $(stats "$W/$tag.times")
+    printf '%-5s diagnose (whole process): median %s s (quartiles %s .. %s), %d runs; first: %s\n' \
+        "$tag" "$1" "$2" "$3" "$N" "$(first "$W/$tag.json")"
+    eval "M_$tag=$1"
+done
+if [ -n "$BASE" ]; then
+    awk -v n="$M_new" -v b="$M_base" 'BEGIN {printf "ratio baseline/new: %.2f\n", b / n}'
+fi
