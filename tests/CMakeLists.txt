@@ -10,7 +10,7 @@ foreach(src ${LF_TEST_SOURCES})
   target_compile_definitions(${name} PRIVATE _POSIX_C_SOURCE=200809L
     LF_TEST_SRCDIR="${PROJECT_SOURCE_DIR}"
     LF_TEST_BINDIR="${CMAKE_BINARY_DIR}")
-  target_link_libraries(${name} PRIVATE lugrefit PkgConfig::CMOCKA PkgConfig::GSL m)
+  target_link_libraries(${name} PRIVATE lugrefit PkgConfig::CMOCKA PkgConfig::GSL PkgConfig::JANSSON m)
   set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
   add_test(NAME ${name} COMMAND ${name})
   set_tests_properties(${name} PROPERTIES ENVIRONMENT "CMOCKA_MESSAGE_OUTPUT=stdout")

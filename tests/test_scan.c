@@ -7,6 +7,7 @@
 
 #include <dirent.h>
 #include <fcntl.h>
+#include <jansson.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -529,9 +530,25 @@ static void test_synthetic_sigma2(void **state)
     fp = mem_stream(&buf, &len);
     assert_int_equal(lf_report_surface_json(fp, r, NULL), LF_OK);
     fclose(fp);
-    assert_non_null(strstr(buf, "\"minima\": [{\"sigma2\": 175000, \"ssr\": "));
-    assert_non_null(strstr(buf, "\"ssr\": [["));
-    assert_null(strstr(buf, "\"y\""));
+    {
+        json_error_t je;
+        json_t *doc = json_loads(buf, 0, &je), *mins, *m0, *ssr;
+        if (!doc)
+            fail_msg("surface --json does not parse: %s (line %d)", je.text, je.line);
+        mins = json_object_get(doc, "minima");
+        assert_true(json_is_array(mins) && json_array_size(mins) == 1);
+        m0 = json_array_get(mins, 0);
+        assert_true(json_number_value(json_object_get(m0, "sigma2")) == 1.75e5);
+        assert_true(json_is_number(json_object_get(m0, "ssr")));
+        assert_true(json_number_value(json_object_get(m0, "ssr")) < 1e-6);
+        ssr = json_object_get(doc, "ssr");
+        assert_true(json_is_array(ssr) && json_array_size(ssr) == 11);
+        assert_true(json_is_array(json_array_get(ssr, 0)) &&
+                    json_array_size(json_array_get(ssr, 0)) == 1);
+        assert_null(json_object_get(json_object_get(doc, "grid"), "y"));
+        assert_non_null(json_object_get(json_object_get(doc, "grid"), "x"));
+        json_decref(doc);
+    }
     free(buf);
 
     /* a map needs 2-D */
