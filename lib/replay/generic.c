@@ -229,7 +229,10 @@ static double accel_at(const lf_history *h, size_t i)
 }
 
 /* The effects' hooks over all effects, with tangents when nd > 0 (the *_d
- * hooks) and without (the plain ones). */
+ * hooks) and without (the plain ones).  levels(), updates() and
+ * kinematics() share one shape on purpose: each is the loop of one hook
+ * pair, with the value branch kept apart so that the value replay calls
+ * the plain hooks only (a plugin may have no *_d hooks). */
 static inline void levels(const lf_model *m, const double *p, const double (*st)[NST],
                    const tstate *ds, const lf_step_input *in, tin *din, lf_step_level *lvl,
                    tlvl *dl, size_t nd)

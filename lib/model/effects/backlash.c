@@ -115,6 +115,11 @@ LF_DERIVATIVE_HOOK void update_d(const double *p, double *state, double *dstate,
     state[2] = in->v_elem > 0.0 ? 1.0 : -1.0;
 }
 
+/* The plain hooks: the derivative hooks with no directions (effect ABI 3).
+ * The same few wrapper lines stand in every effect file that has these
+ * hooks, deliberately: each effect is a self-contained unit with the
+ * ABI's two faces, as a plugin's must be, and the wrappers are inlined
+ * into the value replay (no shared macro to read through). */
 static void init(const double *p, double *state, const lf_step_input *first)
 {
     init_d(p, state, NULL, first, NULL, &lf_values_only);

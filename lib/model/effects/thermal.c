@@ -46,6 +46,11 @@ LF_DERIVATIVE_HOOK void update_d(const double *p, double *state, double *dstate,
     state[0] = state[0] * e + tau * P * (1.0 - e);
 }
 
+/* The plain hooks: the derivative hooks with no directions (effect ABI 3).
+ * The same few wrapper lines stand in every effect file that has these
+ * hooks, deliberately: each effect is a self-contained unit with the
+ * ABI's two faces, as a plugin's must be, and the wrappers are inlined
+ * into the value replay (no shared macro to read through). */
 static void level(const double *p, const double *state, const lf_step_input *in,
                   lf_step_level *lvl)
 {
