@@ -22,8 +22,9 @@ trap 'rm -rf "$W"' EXIT
 # one run: wall and CPU seconds, and the fit's rms [N]
 run() { # BIN TAG K
     local t
-    t=$( { /usr/bin/time -f "%e %U %S" "$1" fit $FILES --model lugre+backlash+asymmetry \
-              --json >"$W/$2.$3.json" 2>"$W/$2.$3.err"; } 2>&1 | tail -1)
+    /usr/bin/time -o "$W/$2.$3.time" -f "%e %U %S" "$1" fit $FILES \
+        --model lugre+backlash+asymmetry --json >"$W/$2.$3.json" 2>"$W/$2.$3.err"
+    t=$(tail -1 "$W/$2.$3.time")
     set -- "$1" "$2" "$3" $t
     local rms
     rms=$(python3 -c "import json,sys; print(json.load(open(sys.argv[1]))['fit']['rms'])" \
