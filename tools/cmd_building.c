@@ -1,4 +1,4 @@
-/* lugrefit building — the thesis's building simulation (SPEC §4).
+/* lugrefit building — the thesis's building simulation (README "Commands").
  * Flags and printing only; the work is in lib/building. */
 #include <errno.h>
 #include <math.h>
@@ -78,7 +78,7 @@ static void help(void)
         "  --convergence      run at dt and dt/2 and print how much every peak changes\n"
         "                     (the target: below 0.5 %%)\n\n"
         "Outputs:\n"
-        "  --json             one line, SPEC 4: {\"peak_drift\", \"peak_accel\", \"peak_disp\",\n"
+        "  --json             one line: {\"peak_drift\", \"peak_accel\", \"peak_disp\",\n"
         "                     \"uncontrolled\": {...}, \"reduction_drift_pct\",\n"
         "                     \"peak_device_force\", ...} (SI)\n"
         "  --plots DIR        drift.png, accel.png, displacement.png, devices.png, energy.png\n"

@@ -28,7 +28,7 @@ static void help(void)
         "thesis's Figures 35-36 (the MFD) and 11-12 (the MR damper). Prints, per\n"
         "voltage, the peak force, the largest and smallest force, the energy\n"
         "dissipated per cycle (the loop's area) and the cycles it took.\n\n"
-        "DEVICE.json is a device file (SPEC 3): model mfd (from 'lugrefit scale'),\n"
+        "DEVICE.json is a device file: model mfd (from 'lugrefit scale'),\n"
         "mr-bouc-wen, or any fitted parameter set (a passive device: one loop). Without\n"
         "it, --damper picks a shipped device: mfd (default) fits/thesis-table2-mfd200.json,\n"
         "the thesis's Table 2; mr fits/mr-bouc-wen-200kN.json, the 200 kN MR damper.\n\n"

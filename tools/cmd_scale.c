@@ -28,7 +28,7 @@ static void help(void)
         "                      [options] -o MFD.json\n\n"
         "Scales a fitted friction element (any lugrefit-params/1 set: lugre or\n"
         "lugre+EFFECTS) to a device of another force rating and writes the Modified\n"
-        "Friction Device (SPEC 3, model \"mfd\"): the friction element at full voltage,\n"
+        "Friction Device (model \"mfd\"): the friction element at full voltage,\n"
         "a parallel spring k and dashpot c, the full voltage vmax, an optional actuator\n"
         "lag tau_v and residual drag at 0 V. FIT.json may be an MFD itself: its k, c,\n"
         "tau_v and drag0 are then scaled by the same law (k x lF/lx, c x lF/lv, tau_v\n"

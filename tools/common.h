@@ -53,7 +53,7 @@ int tool_flag(char **argv, int i, const char *name);
 /* 1 when argv[i] is -h or --help. */
 int tool_is_help(const char *arg);
 
-/* The data-reading flags every command that reads data takes (SPEC §2). */
+/* The data-reading flags every command that reads data takes (README "Test data (CSV)"). */
 typedef struct tool_data_flags {
     const char *window;     /* "T0:T1" seconds */
     const char *max_stroke; /* "0.2in" */
@@ -72,7 +72,7 @@ int tool_data_flag(int argc, char **argv, int *i, tool_data_flags *df);
 /* The help text block describing the data flags (for --help). */
 extern const char tool_data_flags_help[];
 
-/* Reads a CSV and applies the data flags in SPEC order (window, velocity
+/* Reads a CSV and applies the data flags in the order README "Test data (CSV)" gives (window, velocity
  * choice, smoothing, max-stroke, between-sample model).  Prints a one-line note on stderr naming
  * the columns used (unless quiet).  require_force: the command needs the
  * force column.  Returns LF_OK and *out, or an error status (err filled). */
@@ -114,7 +114,7 @@ lf_paramset *tool_params_for_model(const char *path, const char *model, int quie
                                    lf_error *err);
 
 /* 1 when out names the same existing file as in (an output must never
- * replace one of its command's inputs, SPEC 1); 0 otherwise or if either is
+ * replace one of its command's inputs, README "Commands"); 0 otherwise or if either is
  * NULL. */
 int tool_same_file(const char *in, const char *out);
 

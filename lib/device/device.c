@@ -1,5 +1,5 @@
 /* lugrefit — device descriptions: reading and writing device files
- * (SPEC §3: "mfd", "mr-bouc-wen", or any fitted set as a passive device). */
+ * (README "Devices": "mfd", "mr-bouc-wen", or any fitted set as a passive device). */
 #include <errno.h>
 #include <math.h>
 #include <stdio.h>

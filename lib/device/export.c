@@ -342,7 +342,7 @@ static int export_ssv(const lf_device *d, const char *path, const char *source, 
                   d->kind == LF_DEVICE_PASSIVE
                       ? "The parameter names are those of the FMU that 'lugrefit export' "
                         "writes in its fmu format."
-                      : "The parameter names are those of the device file (SPEC 3); the code "
+                      : "The parameter names are those of the device file (README \"Devices\"); the code "
                         "exports (fmu, c, matlab, opensees) carry a fitted friction element, "
                         "not this device, so no FMU has these parameters.");
         for (k = 0; c.s && k + 1 < c.n; k++)

@@ -1,4 +1,4 @@
-/* lugrefit — reading a test history from a CSV export (csv.h, SPEC §2).
+/* lugrefit — reading a test history from a CSV export (csv.h, README "Test data (CSV)").
  *
  * How it reads.  The file is read in chunks (hashed with SHA-256 on the
  * way) and cut into physical lines here, so every error knows its line and

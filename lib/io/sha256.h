@@ -2,7 +2,7 @@
  *
  * A small streaming implementation: lf_sha256_init, then any number of
  * lf_sha256_update calls, then lf_sha256_final.  Used to record the digest
- * of a data file in the history and the parameter-set JSON (SPEC §3 "data").
+ * of a data file in the history and the parameter-set JSON (README "Parameter files (JSON)" "data").
  * The context is a plain struct owned by the caller; nothing is allocated.
  */
 #ifndef LUGREFIT_IO_SHA256_H

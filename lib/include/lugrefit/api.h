@@ -1,9 +1,12 @@
 /* lugrefit — the export macro of the public API (LF_API).
  *
- * liblugrefit is built with hidden symbol visibility: only the functions
- * and objects marked LF_API (the ones declared in the public headers)
- * are exported from the shared object; everything else is private to the
- * library.  A program that includes the headers sees plain declarations.
+ * LF_API marks a function or object of the public API as exported from
+ * the shared object.  Today liblugrefit is still built with default
+ * visibility (every external symbol is exported: some unit tests call
+ * private functions of io/, fit/, replay/ and building/), and only part
+ * of the public headers carry the macro yet (fit.h, objective.h,
+ * replay.h); hidden visibility by default is the intended end state.
+ * A program that includes the headers sees plain declarations.
  *
  * Thread safety: not applicable (a macro).
  */

@@ -1,4 +1,4 @@
-/* lugrefit — the building simulation (SPEC §4 `building`; thesis §5–6).
+/* lugrefit — the building simulation (README "Commands" `building`; thesis §5–6).
  *
  * A linear shear building (n floors, floor 1 at the bottom) shaken at its
  * base, with devices acting between floors: a device at storey s acts
@@ -388,7 +388,7 @@ double lf_building_reduction(double controlled, double uncontrolled);
 int lf_building_write_text(FILE *fp, const lf_building *b, const lf_building_result *r,
                            const lf_building_result *unc, lf_error *err);
 
-/* The `building --json` document (SPEC §4), one line:
+/* The `building --json` document (README "Commands"), one line:
  *   {"peak_drift": [m,…], "peak_accel": [m/s²,…], "peak_disp": [m,…],
  *    "uncontrolled": {same keys}, "reduction_drift_pct": […],
  *    "peak_device_force": [N,…], and also "reduction_accel_pct",

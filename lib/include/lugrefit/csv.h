@@ -1,4 +1,4 @@
-/* lugrefit — reading a test history from a CSV export (SPEC §2).
+/* lugrefit — reading a test history from a CSV export (README "Test data (CSV)").
  *
  * Format: optional '#' comment lines, a header row naming the columns,
  * separator ',' ';' or tab (detected from the header), quoted fields, CRLF
@@ -9,7 +9,7 @@
  * "stroke (in)" or "stroke_in".  Other columns are ignored.
  *
  * Errors are one line, "PATH:LINE:COL: message", with the status codes of
- * SPEC §1: LF_ENOINPUT for a missing/unreadable file, LF_EDATA for
+ * README "Commands": LF_ENOINPUT for a missing/unreadable file, LF_EDATA for
  * everything wrong inside it (empty, header only, missing column, unknown
  * or missing unit, non-numeric cell, NaN/Inf, time not strictly increasing,
  * ragged row, over-long line, binary content).  COL is the 1-based

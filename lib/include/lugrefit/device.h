@@ -6,7 +6,7 @@
  *   LF_DEVICE_PASSIVE  a fitted parameter set ("lugre" or "lugre+EFFECTS",
  *                      any lugrefit-params/1 file) used as a passive damper:
  *                      F = F_friction;
- *   LF_DEVICE_MFD      the Modified Friction Device (SPEC §3, model "mfd" or
+ *   LF_DEVICE_MFD      the Modified Friction Device (README "Devices", model "mfd" or
  *                      "mfd+EFFECTS"): a friction element whose levels follow
  *                      the command voltage, a parallel spring and dashpot:
  *                        F = F_friction(V) + k·x + c·v,
@@ -84,7 +84,7 @@ typedef enum lf_device_kind {
     LF_DEVICE_MR = 2
 } lf_device_kind;
 
-/* The MFD's parts besides the friction element (SPEC §3). */
+/* The MFD's parts besides the friction element (README "Devices"). */
 typedef struct lf_mfd_params {
     double k;      /* [N/m]   parallel spring, >= 0 */
     double c;      /* [N·s/m] parallel dashpot, >= 0 */
@@ -121,7 +121,7 @@ extern const char *const lf_mr_param_names[LF_MR_NPARAMS];
 /* An immutable device description.  Opaque. */
 typedef struct lf_device lf_device;
 
-/* Reads a device file: model "mfd[+EFFECTS]" or "mr-bouc-wen" (SPEC §3),
+/* Reads a device file: model "mfd[+EFFECTS]" or "mr-bouc-wen" (README "Devices"),
  * or any lugrefit-params/1 set (a passive device; a set with a top-level
  * "device" block {"k", "c", "vmax"[, "tau_v", "drag0"]}, as in
  * fits/thesis-table2-mfd200.json, is read as an MFD).  reg: the effect

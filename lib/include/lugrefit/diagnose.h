@@ -327,7 +327,7 @@ void lf_diagnosis_free(lf_diagnosis *d);
 const char *lf_diag_verdict_name(lf_diag_verdict v);
 const char *lf_diag_severity_name(lf_diag_severity s);
 
-/* The JSON document (SPEC §4, `diagnose --json`): the fixed keys
+/* The JSON document (README "Commands", `diagnose --json`): the fixed keys
  *   n, rms, noise_estimate, rms_over_noise, adequate,
  *   regimes: [{name, n, rms}], candidates: [{effect, statistic, p_value,
  *   significant, predicted_rms, explanation}], data: [{kind, severity,

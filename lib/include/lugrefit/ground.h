@@ -1,4 +1,4 @@
-/* lugrefit — ground motions for the building simulation (SPEC §4 `building`).
+/* lugrefit — ground motions for the building simulation (README "Commands" `building`).
  *
  * A ground motion is a ground-acceleration record a_g(t) [m/s²] given at
  * sample times t[0] = 0 < t[1] < … < t[n-1] [s] and taken as piecewise
@@ -24,7 +24,7 @@
  *    without any file.
  *
  * Errors are one line, "PATH:LINE:COL: message" where a position applies,
- * with the status codes of SPEC §1 (LF_ENOINPUT unreadable file, LF_EDATA
+ * with the status codes of README "Commands" (LF_ENOINPUT unreadable file, LF_EDATA
  * anything wrong inside it).  The library never prints.
  */
 #ifndef LUGREFIT_GROUND_H

@@ -15,7 +15,7 @@
  *   lf_history_slopes (lf_history_difference and every function below that
  *   changes v call it).
  *
- * Between samples (SPEC §2 "--between"): what the replay assumes the
+ * Between samples (README "Test data (CSV)" "--between"): what the replay assumes the
  * stroke does inside a sample interval.
  *   LF_BETWEEN_SMOOTH (the default): the cubic Hermite interpolant with the
  *     spline slopes u — a C² stroke through the (possibly smoothed)
@@ -129,7 +129,7 @@ int lf_history_stroke_quality(const lf_history *h, lf_stroke_quality *q,
  * and u[i] = v_meas[i].  LF_EDATA if the history has no v_meas. */
 int lf_history_use_measured_velocity(lf_history *h, lf_error *err);
 
-/* Selection (SPEC §2).  Window: keep samples with t0 <= t <= t1 (the history
+/* Selection (README "Test data (CSV)").  Window: keep samples with t0 <= t <= t1 (the history
  * is cut; t is not shifted).  Pass t0 = -INFINITY / t1 = INFINITY for open
  * ends.  LF_EDATA if fewer than 2 samples remain. */
 int lf_history_window(lf_history *h, double t0, double t1, lf_error *err);

@@ -1,4 +1,4 @@
-/* lugrefit — parameter sets: the "lugrefit-params/1" JSON files (SPEC §3).
+/* lugrefit — parameter sets: the "lugrefit-params/1" JSON files (README "Parameter files (JSON)").
  *
  * A parameter set owns its model description and, per parameter, a value
  * (SI), and optionally a standard error, a 95 % interval, an

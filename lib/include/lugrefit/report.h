@@ -90,7 +90,7 @@ int lf_report_surface_csv(FILE *fp, const lf_scan_result *r, lf_error *err);
 int lf_report_surface_csv_write(const char *path, const lf_scan_result *r,
                                 lf_error *err);
 
-/* The `surface --json` document (SPEC §4), one line plus a newline:
+/* The `surface --json` document (README "Commands"), one line plus a newline:
  *   {"grid": {"dims": D, "model": "lugre",
  *             "x": {"name": "Fs", "unit": "N", "lo": .., "hi": .., "n": ..,
  *                   "log": false, "values": [..]},

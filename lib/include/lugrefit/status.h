@@ -4,7 +4,7 @@
  * and, when given a non-NULL lf_error *, fills it with a one-line message
  * ("FILE:LINE:COL: what went wrong" where a position applies).  The library
  * never prints, aborts or exits.  The status values are the program's exit
- * codes (SPEC §1), so tools can `return err.status`.
+ * codes (README "Commands"), so tools can `return err.status`.
  *
  * The list is an X-macro so codes and messages cannot drift apart.
  */

@@ -1,7 +1,7 @@
-/* lugrefit — units of the test-data columns (SPEC §2).
+/* lugrefit — units of the test-data columns (README "Test data (CSV)").
  *
  * Internally everything is SI.  A unit is parsed from its name (case as
- * written in SPEC: "s", "ms", "m", "mm", "cm", "in", "N", "kN", "lbf", "kip",
+ * written in README "Test data (CSV)": "s", "ms", "m", "mm", "cm", "in", "N", "kN", "lbf", "kip",
  * "kips", "V", plus "in/s", "m/s", "mm/s", "cm/s" for velocities, "g" and
  * "m/s2" for accelerations) and converts by one factor: SI = factor · value.
  */
