@@ -21,11 +21,11 @@ cat >"$W/p.json" <<'J'
 J
 "$BIN" synth --params "$W/p.json" --model lugre+thermal --duration 59.995 --rate 200 \
     --noise 266N --seed 5 -o "$W/t.csv" 2>/dev/null
-"$BIN" fit "$W/t.csv" -o "$W/base.json" --quiet 2>/dev/null
+"$BIN" fit "$W/t.csv" -o "$W/fit0.json" --quiet >/dev/null 2>&1
 one() { # BIN TAG
     local s e
     s=$(date +%s.%N)
-    "$1" diagnose "$W/t.csv" --params "$W/base.json" --json >"$W/$2.json" 2>/dev/null
+    "$1" diagnose "$W/t.csv" --params "$W/fit0.json" --json >"$W/$2.json" 2>/dev/null
     e=$(date +%s.%N)
     awk -v s="$s" -v e="$e" 'BEGIN {print e - s}' >>"$W/$2.times"
 }

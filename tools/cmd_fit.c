@@ -149,6 +149,8 @@ static void print_result(const lf_fit_result *r, const lf_history *const *h, siz
                r->rms / noise);
     printf("  AIC %.6g, BIC %.6g; %zu grid points, %zu solver iterations\n", ps->fit.aic,
            ps->fit.bic, r->grid_points, r->iterations);
+    if (r->jacobian[0])
+        printf("  jacobian       %s\n", r->jacobian);
     if (r->warnings[0])
         printf("\n  warning: %s\n", r->warnings);
     for (j = 0; j < m->np; j++)
