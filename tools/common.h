@@ -55,7 +55,7 @@ int tool_flag(char **argv, int i, const char *name);
 /* 1 when argv[i] is -h or --help. */
 int tool_is_help(const char *arg);
 
-/* The data-reading flags every command that reads data takes (SPEC §2). */
+/* The data-reading flags every command that reads data takes (README "Test data (CSV)"). */
 typedef struct tool_data_flags {
     const char *window;     /* "T0:T1" seconds */
     const char *max_stroke; /* "0.2in" */
@@ -74,7 +74,7 @@ int tool_data_flag(int argc, char **argv, int *i, tool_data_flags *df);
 /* The help text block describing the data flags (for --help). */
 extern const char tool_data_flags_help[];
 
-/* Reads a CSV and applies the data flags in SPEC order (window, velocity
+/* Reads a CSV and applies the data flags in the order README "Test data (CSV)" gives (window, velocity
  * choice, smoothing, max-stroke, between-sample model).  Prints a one-line note on stderr naming
  * the columns used (unless quiet).  require_force: the command needs the
  * force column.  Returns LF_OK and *out, or an error status (err filled). */
@@ -115,7 +115,8 @@ lf_paramset *tool_params_read(const char *path, lf_error *err);
 lf_paramset *tool_params_for_model(const char *path, const char *model, int quiet,
                                    lf_error *err);
 
-/* 1 when a and b name the same existing file; 0 otherwise or if either is
+/* 1 when a and b name the same existing file (an output must never replace
+ * one of its command's inputs, README "Commands"); 0 otherwise or if either is
  * NULL.  (An output over an input is refused by lf_atomic itself once the
  * input is protected: tool_output_check.) */
 int tool_same_file(const char *a, const char *b);
@@ -140,9 +141,6 @@ int tool_output_check(const char *path);
  * bytes that are not UTF-8), for the paths and names a report prints.  The
  * text lives until the fourth next call. */
 const char *tool_esc(const char *s);
-
-/* Monotonic clock [s]. */
-double tool_now(void);
 
 /* The path of a shipped file of fits/ (e.g. "thesis-table2-mfd200.json"):
  * ./fits, then the source tree's, then the installed copy; the first that

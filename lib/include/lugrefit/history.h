@@ -15,7 +15,7 @@
  *   lf_history_slopes (lf_history_difference and every function below that
  *   changes v call it).
  *
- * Between samples (SPEC §2 "--between"): what the replay assumes the
+ * Between samples (README "Test data (CSV)" "--between"): what the replay assumes the
  * stroke does inside a sample interval.
  *   LF_BETWEEN_SMOOTH (the default): the cubic Hermite interpolant with the
  *     spline slopes u — a C² stroke through the (possibly smoothed)
@@ -129,7 +129,7 @@ int lf_history_stroke_quality(const lf_history *h, lf_stroke_quality *q,
  * and u[i] = v_meas[i].  LF_EDATA if the history has no v_meas. */
 int lf_history_use_measured_velocity(lf_history *h, lf_error *err);
 
-/* Selection (SPEC §2).  Window: keep samples with t0 <= t <= t1 (the history
+/* Selection (README "Test data (CSV)").  Window: keep samples with t0 <= t <= t1 (the history
  * is cut; t is not shifted).  Pass t0 = -INFINITY / t1 = INFINITY for open
  * ends.  LF_EDATA if fewer than 2 samples remain. */
 int lf_history_window(lf_history *h, double t0, double t1, lf_error *err);
@@ -138,6 +138,38 @@ int lf_history_window(lf_history *h, double t0, double t1, lf_error *err);
  * objectives (mask = 0).  They stay in the history, because the model's
  * state must still be stepped through them.  LF_EDATA if none remain. */
 int lf_history_max_stroke(lf_history *h, double max_abs, lf_error *err);
+
+/* The motion regimes: flags per sample, in the bits below.  Sticking:
+ * |v| below LF_REGIME_STICK_FRACTION of the fastest |v| (of the counted
+ * samples); sliding either way: the rest, by the sign of v (the three
+ * partition the counted samples), and accelerating / decelerating by
+ * whether |v| grows or falls from the sample before to the one after;
+ * near a reversal: the samples from two before to two after each sign
+ * change of v.  Samples that do not count (mask) get 0. */
+enum {
+    LF_REGIME_STICKING = 1,
+    LF_REGIME_SLIDING_POS = 2,
+    LF_REGIME_SLIDING_NEG = 4,
+    LF_REGIME_REVERSAL = 8,
+    LF_REGIME_ACCELERATING = 16,
+    LF_REGIME_DECELERATING = 32
+};
+#define LF_REGIME_STICK_FRACTION 0.02
+
+/* flags: h->n values, filled.  h and flags must not be NULL. */
+void lf_history_regimes(const lf_history *h, unsigned char *flags);
+
+/* A model-free estimate of the measured force's white-noise level [N],
+ * from its fourth differences (var(d4) = 70σ², each d4² capped at 25
+ * times their median so that the signal's reversals and spikes do not
+ * count).  NaN without a force channel or below 5 samples. */
+double lf_force_noise_estimate(const lf_history *h);
+
+/* The noise level of several histories together [N]: the rms of their
+ * estimates weighted by their counted samples (and by weights[f] when
+ * weights is not NULL: a weighted objective's residual scale), over the
+ * histories that have one; NaN when none has. */
+double lf_force_noise_pooled(const lf_history *const *h, size_t nh, const double *weights);
 
 #ifdef __cplusplus
 }

@@ -4,7 +4,7 @@
  * and, when given a non-NULL lf_error *, fills it with a one-line message
  * ("FILE:LINE:COL: what went wrong" where a position applies).  The library
  * never prints, aborts or exits.  The status values are the program's exit
- * codes (SPEC §1), so tools can `return err.status`.
+ * codes (README "Commands"), so tools can `return err.status`.
  *
  * The list is an X-macro so codes and messages cannot drift apart.
  */
@@ -76,6 +76,9 @@ char *lf_text_escape_n(char *buf, size_t size, const char *s, size_t n);
 /* 1 when s[0..n) needs no escaping (valid UTF-8 without control
  * characters), else 0. */
 int lf_text_is_clean(const char *s, size_t n);
+/* Seconds on a monotonic clock (CLOCK_MONOTONIC), for durations only: the
+ * library's one clock.  Thread-safe. */
+double lf_clock_seconds(void);
 
 /* The library version string, e.g. "0.1.0"; static, never NULL. */
 const char *lf_version(void);

@@ -1,7 +1,7 @@
-/* lugrefit — units of the test-data columns (SPEC §2).
+/* lugrefit — units of the test-data columns (README "Test data (CSV)").
  *
  * Internally everything is SI.  A unit is parsed from its name (case as
- * written in SPEC: "s", "ms", "m", "mm", "cm", "in", "N", "kN", "lbf", "kip",
+ * written in README "Test data (CSV)": "s", "ms", "m", "mm", "cm", "in", "N", "kN", "lbf", "kip",
  * "kips", "V", plus "in/s", "m/s", "mm/s", "cm/s" for velocities, "g" and
  * "m/s2" for accelerations) and converts by one factor: SI = factor · value.
  */
@@ -26,6 +26,7 @@ typedef enum {
 
 #define LF_LBF_N 4.4482216152605      /* one pound-force in newtons (exact) */
 #define LF_INCH_M 0.0254              /* one inch in metres (exact) */
+#define LF_KIP_N (1000.0 * LF_LBF_N)  /* one kip (1000 lbf) in newtons (exact) */
 #define LF_G_MS2 9.80665              /* standard gravity [m/s²] (exact) */
 
 /* Looks a unit name up.  Matching is exact for the SI prefixes (so "mm" and
