@@ -697,6 +697,109 @@ static void test_smooth_sums_and_ssr(void **state)
     lf_model_free(m);
 }
 
+/* The batched kernel: for every set, in both between-sample models, with
+ * and without a mask, on one thread and on two, the SSR (and the sums of
+ * variable projection) of lf_replay_ssr / lf_replay_vp_sums_opt, bit for
+ * bit — whatever the set's position, the batch size and the invalid sets
+ * around it; and the Jacobian's force is the replay's. */
+static void test_batch_is_bit_identical(void **state)
+{
+    lf_model *m = lf_model_alloc("lugre", NULL);
+    lf_model *me = lf_model_alloc("lugre+thermal", NULL);
+    lf_history *h = make_history(200.0, 8.0, 0.00508);
+    enum { NS = 19 };
+    double P[NS * LF_P_NBASE], ssr[NS], ssr2[NS], sums[NS * 6], one[6], *F, *F2, *dF;
+    unsigned char *mask;
+    size_t i, k, nb;
+    int model, masked, th;
+    (void)state;
+    assert_non_null(m);
+    assert_non_null(me);
+    F = malloc(h->n * sizeof *F);
+    F2 = malloc(h->n * sizeof *F2);
+    dF = malloc(h->n * LF_P_NBASE * sizeof *dF);
+    mask = malloc(h->n);
+    assert_int_equal(lf_replay(m, P13, h, F, NULL, NULL), LF_OK);
+    for (i = 0; i < h->n; i++) {
+        h->f[i] = 1.02 * F[i] + 80.0 * sin(0.61 * (double)i);
+        mask[i] = (unsigned char)(i % 7 != 3);
+    }
+    for (k = 0; k < NS; k++) {
+        double *p = P + k * LF_P_NBASE;
+        memcpy(p, P13, sizeof P13);
+        p[LF_P_FS] *= 0.95 + 0.01 * (double)k;
+        p[LF_P_VS] *= pow(1.3, (double)(k % 5) - 2.0);
+        p[LF_P_SIGMA0] *= pow(2.0, (double)(k % 3) - 1.0);
+        p[LF_P_SIGMA1] *= 0.1 * (double)(k % 4);
+    }
+    P[5 * LF_P_NBASE + LF_P_VS] = -1.0; /* invalid sets */
+    P[12 * LF_P_NBASE + LF_P_FC] = 0.0;
+    for (model = 0; model < 2; model++)
+        for (masked = 0; masked < 2; masked++) {
+            lf_replay_options o;
+            lf_replay_default_options(&o);
+            h->between = model ? LF_BETWEEN_LINEAR : LF_BETWEEN_SMOOTH;
+            h->mask = masked ? mask : NULL;
+            for (th = 1; th <= 2; th++) {
+                o.threads = th;
+                assert_int_equal(lf_replay_ssr_batch_opt(m, P, NS, h, &o, ssr, NULL), LF_OK);
+                assert_int_equal(lf_replay_vp_sums_batch(m, P, NS, h, &o, sums, NULL), LF_OK);
+                for (k = 0; k < NS; k++) {
+                    double s;
+                    if (k == 5 || k == 12) {
+                        assert_true(isnan(ssr[k]));
+                        assert_true(isnan(sums[6 * k]));
+                        continue;
+                    }
+                    assert_int_equal(lf_replay_ssr(m, P + k * LF_P_NBASE, h, &s, NULL, NULL),
+                                     LF_OK);
+                    assert_true(ssr[k] == s);
+                    assert_int_equal(
+                        lf_replay_vp_sums_opt(m, P + k * LF_P_NBASE, h, NULL, one, NULL), LF_OK);
+                    for (i = 0; i < 6; i++)
+                        assert_true(sums[6 * k + i] == one[i]);
+                }
+            }
+            /* smaller batches (the one-set path for one or two) agree too */
+            for (nb = 1; nb <= 4; nb++) {
+                assert_int_equal(lf_replay_ssr_batch(m, P + 13 * LF_P_NBASE, nb, h, ssr2, NULL),
+                                 LF_OK);
+                for (k = 0; k < nb; k++)
+                    assert_true(ssr2[k] == ssr[13 + k]);
+            }
+            /* the Jacobian's force is the replay's, bit for bit */
+            assert_int_equal(lf_replay(m, P, h, F, NULL, NULL), LF_OK);
+            assert_int_equal(lf_replay_jacobian(m, P, h, F2, dF, NULL), LF_OK);
+            for (i = 0; i < h->n; i++)
+                assert_true(F[i] == F2[i]);
+        }
+    /* a model with effects: set by set, the same as lf_replay_ssr */
+    {
+        double PE[3 * 8], se[3];
+        h->mask = NULL;
+        h->between = LF_BETWEEN_SMOOTH;
+        assert_int_equal((int)me->np, 8);
+        for (k = 0; k < 3; k++) {
+            memcpy(PE + 8 * k, P13, sizeof P13);
+            PE[8 * k + 6] = 1e-6 * (double)k; /* fade */
+            PE[8 * k + 7] = 60.0;             /* tau */
+        }
+        assert_int_equal(lf_replay_ssr_batch(me, PE, 3, h, se, NULL), LF_OK);
+        for (k = 0; k < 3; k++) {
+            double s;
+            assert_int_equal(lf_replay_ssr(me, PE + 8 * k, h, &s, NULL, NULL), LF_OK);
+            assert_true(se[k] == s);
+        }
+    }
+    free(F);
+    free(F2);
+    free(dF);
+    free(mask);
+    lf_history_free(h);
+    lf_model_free(m);
+    lf_model_free(me);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -715,6 +818,7 @@ int main(void)
         cmocka_unit_test(test_smooth_converges_to_its_own_continuous_solution),
         cmocka_unit_test(test_smooth_jacobian_matches_central_differences),
         cmocka_unit_test(test_smooth_sums_and_ssr),
+        cmocka_unit_test(test_batch_is_bit_identical),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

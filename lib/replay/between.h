@@ -241,4 +241,14 @@ void lf_kernel_s_vp_sums(const double *p, const double *t, const double *v, cons
 void lf_kernel_s_jacobian(const double *p, const double *t, const double *v, const double *u,
                           size_t n, size_t np, const lf_bt_opts *o, double *force, double *dF);
 
+
+/* The batched kernels of the smooth model (kernel.h's lanes): per lane what
+ * lf_kernel_s_ssr / lf_kernel_s_vp_sums compute, bit for bit. */
+void lf_kernel_s_ssr_lanes(const lf_lanes *L, const double *t, const double *v, const double *u,
+                           const double *f, const unsigned char *mask, size_t n,
+                           const lf_bt_opts *o, double *ssr);
+void lf_kernel_s_vp_sums_lanes(const lf_lanes *L, const double *t, const double *v,
+                               const double *u, const double *f, const unsigned char *mask,
+                               size_t n, const lf_bt_opts *o, double *sums);
+
 #endif

@@ -11,4 +11,9 @@
 void lf_replay_effects(const lf_model *m, const double *p, const lf_history *h,
                        const lf_replay_mode *rm, double *force, double *zout);
 
+/* The SSR of one parameter set in mode rm, base model or effects (no
+ * checks; NaN when memory runs out). */
+double lf_replay_ssr_one(const lf_model *m, const double *p, const lf_history *h,
+                         const lf_replay_mode *rm);
+
 #endif

@@ -6,10 +6,12 @@
 #include <string.h>
 
 #include "lugrefit/model.h"
+#include "replay/between.h"
+#include "replay/simd.h"
 
 #if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__) && \
     !defined(__SANITIZE_ADDRESS__)
-#define LF_CLONES __attribute__((target_clones("avx2", "default")))
+#define LF_CLONES __attribute__((target_clones("arch=x86-64-v4", "avx2", "default")))
 #else
 #define LF_CLONES
 #endif
@@ -18,27 +20,77 @@
 
 double lf_exp_nonpos(double x) { return lf_exp_nonpos_inline(x); }
 
-/* Prepares samples [i0, i0+m) : e, c, a, zss.  tb = t + i0 - 1 and
- * vb = v + i0, so that the loop indexes from 0. */
+/* One interval's exact-ZOH coefficients in two halves, on LF_VW values at
+ * once (simd.h: consecutive samples of one set in prepare, one sample of
+ * LF_VW sets in the batched kernel — the same bits either way).  Two
+ * passes rather than one keep each iteration's chain of dependent
+ * operations short enough for the processor to overlap many iterations.
+ *   zoh_a: a = σ0·|v|/g(v), z_ss = sign(v)·g/σ0 and x = −a·h for the
+ *          velocity vi held over h;
+ *   zoh_e: e = exp(x), c = (1 − e)·z_ss. */
+LF_VI void zoh_a(lf_vd vi, lf_vd h, lf_vd inv_vs, lf_vd fc, lf_vd df, lf_vd s0, lf_vd inv_s0,
+                 lf_vd *a_out, lf_vd *z_out, lf_vd *x_out)
+{
+    lf_vd r = vi * inv_vs, r2 = r * r;
+    lf_vd g = fc + df * lf_v_exp_nonpos(-r2);
+    lf_vd a = s0 * lf_v_abs(vi) / g;
+    *a_out = a;
+    *z_out = lf_v_sign(vi) * g * inv_s0;
+    *x_out = -(a * h);
+}
+
+LF_VI void zoh_e(lf_vd x, lf_vd zss, lf_vd *e_out, lf_vd *c_out)
+{
+    lf_vd e = lf_v_exp_nonpos(x);
+    *e_out = e;
+    *c_out = (1.0 - e) * zss;
+}
+
+/* The velocities and steps of intervals j..j+LF_VW−1 of a block (vb[j],
+ * tb[j+1] − tb[j]); past m, copies of the last interval. */
+LF_VI void load_intervals(const double *tb, const double *vb, size_t j, size_t m, lf_vd *vi,
+                          lf_vd *h)
+{
+    if (j + LF_VW <= m) {
+        *vi = lf_v_load(vb + j);
+        *h = lf_v_load(tb + j + 1) - lf_v_load(tb + j);
+    } else {
+        double vp[LF_VW], hp[LF_VW];
+        size_t k;
+        for (k = 0; k < LF_VW; k++) {
+            size_t q = j + k < m ? j + k : m - 1;
+            vp[k] = vb[q];
+            hp[k] = tb[q + 1] - tb[q];
+        }
+        *vi = lf_v_load(vp);
+        *h = lf_v_load(hp);
+    }
+}
+
+/* Prepares samples [i0, i0+m) : e, c, a, zss (arrays of LF_BLOCK values,
+ * a multiple of LF_VW; m <= LF_BLOCK; past m the values are junk).
+ * tb = t + i0 - 1 and vb = v + i0, so that the loop indexes from 0. */
 LF_CLONES static void prepare(const double *restrict p, const double *restrict tb,
                               const double *restrict vb, size_t m, double *restrict E,
                               double *restrict C, double *restrict A, double *restrict Z)
 {
-    const double inv_vs = 1.0 / p[LF_P_VS], fc = p[LF_P_FC], df = p[LF_P_FS] - p[LF_P_FC];
-    const double s0 = p[LF_P_SIGMA0], inv_s0 = 1.0 / p[LF_P_SIGMA0];
+    const lf_vd inv_vs = lf_v_set1(1.0 / p[LF_P_VS]), fc = lf_v_set1(p[LF_P_FC]);
+    const lf_vd df = lf_v_set1(p[LF_P_FS] - p[LF_P_FC]), s0 = lf_v_set1(p[LF_P_SIGMA0]);
+    const lf_vd inv_s0 = lf_v_set1(1.0 / p[LF_P_SIGMA0]);
     size_t j;
-    for (j = 0; j < m; j++) {
-        double vi = vb[j], h = tb[j + 1] - tb[j];
-        double r = vi * inv_vs, r2 = r * r;
-        double g = fc + df * lf_exp_nonpos_inline(-r2);
-        double a = s0 * fabs(vi) / g;
-        double sgn = (double)((vi > 0.0) - (vi < 0.0));
-        double zss = sgn * g * inv_s0;
-        double e = lf_exp_nonpos_inline(-(a * h));
-        E[j] = e;
-        C[j] = (1.0 - e) * zss;
-        A[j] = a;
-        Z[j] = zss;
+    for (j = 0; j < m; j += LF_VW) {
+        lf_vd vi, h, a, zss, x;
+        load_intervals(tb, vb, j, m, &vi, &h);
+        zoh_a(vi, h, inv_vs, fc, df, s0, inv_s0, &a, &zss, &x);
+        lf_v_store(A + j, a);
+        lf_v_store(Z + j, zss);
+        lf_v_store(E + j, x); /* x = −a·h until the second pass */
+    }
+    for (j = 0; j < m; j += LF_VW) {
+        lf_vd e, c;
+        zoh_e(lf_v_load(E + j), lf_v_load(Z + j), &e, &c);
+        lf_v_store(E + j, e);
+        lf_v_store(C + j, c);
     }
 }
 
@@ -223,4 +275,140 @@ void lf_kernel_jacobian(const double *p, const double *t, const double *v, size_
             force[i] = s0 * z + s1 * w + s2 * vi;
         }
     }
+}
+
+/* ---- the batched kernel: LF_LANES parameter sets in lock-step ----------
+ *
+ * The lanes' states and sums are arrays of LF_LANES; every sample runs the
+ * same expressions as the one-set pass above (zoh_coef), lane by lane, in
+ * an inner loop the compiler maps onto SIMD registers (AVX-512: one
+ * register per array).  The sequential chain z ← e·z + c is then
+ * LF_LANES independent chains, so its latency is hidden as well. */
+
+void lf_lanes_make(lf_lanes *L, const double *P, size_t ld, size_t nsets)
+{
+    size_t l;
+    L->n = nsets < LF_LANES ? nsets : LF_LANES;
+    for (l = 0; l < LF_LANES; l++) {
+        const double *p = P + (l < L->n ? l : 0) * ld; /* spare lanes copy the first */
+        L->s0[l] = p[LF_P_SIGMA0];
+        L->s1[l] = p[LF_P_SIGMA1];
+        L->s2[l] = p[LF_P_SIGMA2];
+        L->fc[l] = p[LF_P_FC];
+        L->df[l] = p[LF_P_FS] - p[LF_P_FC];
+        L->inv_vs[l] = 1.0 / p[LF_P_VS];
+        L->inv_s0[l] = 1.0 / p[LF_P_SIGMA0];
+        L->kn[l] = LF_BETWEEN_KAPPA * fabs(L->df[l]) * L->inv_vs[l];
+        L->p[l] = p;
+    }
+}
+
+/* The lanes' coefficients for intervals [i0, i0+m) (tb = t + i0 − 1,
+ * vb = v + i0): row j holds interval j of every lane, as prepare computes
+ * it for one set. */
+#define LF_LBLOCK 64
+typedef struct lane_block {
+    lf_vd E[LF_LBLOCK], C[LF_LBLOCK], A[LF_LBLOCK], Z[LF_LBLOCK];
+} lane_block;
+
+typedef struct lane_par {
+    lf_vd s0, s1, s2, fc, df, inv_vs, inv_s0;
+} lane_par;
+
+LF_VI void lane_par_load(const lf_lanes *L, lane_par *q)
+{
+    q->s0 = lf_v_load(L->s0);
+    q->s1 = lf_v_load(L->s1);
+    q->s2 = lf_v_load(L->s2);
+    q->fc = lf_v_load(L->fc);
+    q->df = lf_v_load(L->df);
+    q->inv_vs = lf_v_load(L->inv_vs);
+    q->inv_s0 = lf_v_load(L->inv_s0);
+}
+
+LF_VI void prepare_lanes(const lane_par *q, const double *restrict tb, const double *restrict vb,
+                         size_t m, lane_block *restrict B)
+{
+    size_t j;
+    for (j = 0; j < m; j++)
+        zoh_a(lf_v_set1(vb[j]), lf_v_set1(tb[j + 1] - tb[j]), q->inv_vs, q->fc, q->df, q->s0,
+              q->inv_s0, &B->A[j], &B->Z[j], &B->E[j]);
+    for (j = 0; j < m; j++)
+        zoh_e(B->E[j], B->Z[j], &B->E[j], &B->C[j]);
+}
+
+LF_CLONES void lf_kernel_ssr_lanes(const lf_lanes *restrict L, const double *restrict t,
+                                   const double *restrict v, const double *restrict f,
+                                   const unsigned char *restrict mask, size_t n,
+                                   double *restrict ssr)
+{
+    lane_block B;
+    lane_par q;
+    lf_vd z = lf_v_set1(0.0), s = lf_v_set1(0.0);
+    size_t i0, j;
+    lane_par_load(L, &q);
+    if (n && (!mask || mask[0])) {
+        lf_vd r = f[0] - q.s2 * v[0];
+        s = r * r;
+    }
+    for (i0 = 1; i0 < n; i0 += LF_LBLOCK) {
+        size_t m = n - i0 < LF_LBLOCK ? n - i0 : LF_LBLOCK;
+        prepare_lanes(&q, t + i0 - 1, v + i0, m, &B);
+        for (j = 0; j < m; j++) {
+            const double vi = v[i0 + j], fi = f[i0 + j];
+            lf_vd r;
+            z = B.E[j] * z + B.C[j];
+            r = fi - (q.s0 * z + q.s1 * B.A[j] * (B.Z[j] - z) + q.s2 * vi);
+            if (!mask || mask[i0 + j])
+                s += r * r;
+        }
+    }
+    lf_v_store(ssr, s);
+}
+
+LF_CLONES void lf_kernel_vp_sums_lanes(const lf_lanes *restrict L, const double *restrict t,
+                                       const double *restrict v, const double *restrict f,
+                                       const unsigned char *restrict mask, size_t n,
+                                       double *restrict sums)
+{
+    lane_block B;
+    lane_par q;
+    lf_vd z = lf_v_set1(0.0), S0 = z, S1 = z, S2 = z, S3 = z, S4 = z, S5 = z;
+    double out[6][LF_LANES];
+    size_t i0, j, l, k;
+    lane_par_load(L, &q);
+    if (n && (!mask || mask[0])) {
+        double y = f[0];
+        S2 += v[0] * v[0];
+        S4 += v[0] * y;
+        S5 += y * y;
+    }
+    for (i0 = 1; i0 < n; i0 += LF_LBLOCK) {
+        size_t m = n - i0 < LF_LBLOCK ? n - i0 : LF_LBLOCK;
+        prepare_lanes(&q, t + i0 - 1, v + i0, m, &B);
+        for (j = 0; j < m; j++) {
+            const double vv = v[i0 + j], fi = f[i0 + j];
+            lf_vd w, y;
+            z = B.E[j] * z + B.C[j];
+            if (mask && !mask[i0 + j])
+                continue;
+            w = B.A[j] * (B.Z[j] - z);
+            y = fi - q.s0 * z;
+            S0 += w * w;
+            S1 += w * vv;
+            S2 += vv * vv;
+            S3 += w * y;
+            S4 += vv * y;
+            S5 += y * y;
+        }
+    }
+    lf_v_store(out[0], S0);
+    lf_v_store(out[1], S1);
+    lf_v_store(out[2], S2);
+    lf_v_store(out[3], S3);
+    lf_v_store(out[4], S4);
+    lf_v_store(out[5], S5);
+    for (l = 0; l < LF_LANES; l++)
+        for (k = 0; k < 6; k++)
+            sums[l * 6 + k] = out[k][l];
 }

@@ -13,33 +13,34 @@
 #include <stdint.h>
 #include <string.h>
 
-/* exp(x) for x <= 0, inlined (see lf_exp_nonpos). */
+/* exp(x) for x <= 0, inlined (see lf_exp_nonpos).  simd.h's
+ * lf_v_exp_nonpos is the same sequence of operations on a vector. */
 static inline double lf_exp_nonpos_inline(double x)
 {
     /* Cody–Waite: x = k·ln2 + r, |r| <= ln2/2; e^r by its Taylor series to
-     * r^13 (truncation < 4e-18); 2^k by building the exponent bits. */
+     * r^13 (truncation < 4e-18), evaluated by Estrin's scheme (pairs, then
+     * pairs of pairs with r², r⁴, r⁸: a chain of dependent operations a
+     * third as long as Horner's, which is what bounds the kernels); 2^k by
+     * building the exponent bits. */
     const double shift = 0x1.8p52, log2e = 1.4426950408889634;
     const double ln2_hi = 6.93147180369123816490e-01, ln2_lo = 1.90821492927058770002e-10;
-    double t, k, r, p, s;
+    double t, k, r, r2, r4, r8, q0, q1, q2, q3, q4, q5, q6, p, s;
     uint64_t bits;
     x = x < -708.0 ? -708.0 : x;
     t = x * log2e + shift;
     k = t - shift;
     r = (x - k * ln2_hi) - k * ln2_lo;
-    p = 1.0 / 6227020800.0;
-    p = p * r + 1.0 / 479001600.0;
-    p = p * r + 1.0 / 39916800.0;
-    p = p * r + 1.0 / 3628800.0;
-    p = p * r + 1.0 / 362880.0;
-    p = p * r + 1.0 / 40320.0;
-    p = p * r + 1.0 / 5040.0;
-    p = p * r + 1.0 / 720.0;
-    p = p * r + 1.0 / 120.0;
-    p = p * r + 1.0 / 24.0;
-    p = p * r + 1.0 / 6.0;
-    p = p * r + 0.5;
-    p = p * r + 1.0;
-    p = p * r + 1.0;
+    r2 = r * r;
+    r4 = r2 * r2;
+    r8 = r4 * r4;
+    q0 = 1.0 + r;
+    q1 = 0.5 + r * (1.0 / 6.0);
+    q2 = 1.0 / 24.0 + r * (1.0 / 120.0);
+    q3 = 1.0 / 720.0 + r * (1.0 / 5040.0);
+    q4 = 1.0 / 40320.0 + r * (1.0 / 362880.0);
+    q5 = 1.0 / 3628800.0 + r * (1.0 / 39916800.0);
+    q6 = 1.0 / 479001600.0 + r * (1.0 / 6227020800.0);
+    p = ((q0 + q1 * r2) + (q2 + q3 * r2) * r4) + ((q4 + q5 * r2) + q6 * r4) * r8;
     memcpy(&bits, &t, sizeof bits);
     /* low bits of t hold k (two's complement); 2^k = (k + 1023) << 52 */
     bits = (bits + 1023u) << 52;
@@ -67,5 +68,33 @@ void lf_kernel_vp_sums(const double *p, const double *t, const double *v, const 
 /* Force and its sensitivities, dF row-major n × np (base columns only). */
 void lf_kernel_jacobian(const double *p, const double *t, const double *v, size_t n,
                         size_t np, double *force, double *dF);
+
+/* ---- the batched kernel ------------------------------------------------
+ * LF_LANES parameter sets stepped in lock-step over one history, in SIMD
+ * lanes.  Each lane computes exactly what the one-set kernel computes for
+ * its set (the same expressions in the same order), so a set's result does
+ * not depend on which lane or batch it ran in. */
+#define LF_LANES 8
+
+/* The lanes' base parameters and the constants derived from them. */
+typedef struct lf_lanes {
+    size_t n; /* lanes in use (1..LF_LANES); spare lanes run a copy of lane 0 */
+    double s0[LF_LANES], s1[LF_LANES], s2[LF_LANES], fc[LF_LANES], df[LF_LANES];
+    double inv_vs[LF_LANES], inv_s0[LF_LANES];
+    double kn[LF_LANES]; /* the smooth criterion's 0.8578·|Fs − Fc|/vs */
+    const double *p[LF_LANES]; /* each lane's parameter vector (LF_P_* order) */
+} lf_lanes;
+
+/* Fills L from min(nsets, LF_LANES) rows of P (row stride ld >= LF_P_NBASE). */
+void lf_lanes_make(lf_lanes *L, const double *P, size_t ld, size_t nsets);
+
+/* lf_kernel_ssr of each lane: ssr[LF_LANES]. */
+void lf_kernel_ssr_lanes(const lf_lanes *L, const double *t, const double *v, const double *f,
+                         const unsigned char *mask, size_t n, double *ssr);
+
+/* lf_kernel_vp_sums of each lane: sums[l*6 + k]. */
+void lf_kernel_vp_sums_lanes(const lf_lanes *L, const double *t, const double *v,
+                             const double *f, const unsigned char *mask, size_t n,
+                             double *sums);
 
 #endif

@@ -17,6 +17,7 @@ void lf_replay_default_options(lf_replay_options *o)
     o->between = -1;
     o->tol = LF_BETWEEN_TOL;
     o->substeps = 1;
+    o->threads = 0;
 }
 
 void lf_replay_resolve(const lf_history *h, const lf_replay_options *o, lf_replay_mode *rm)
@@ -68,7 +69,7 @@ int lf_replay(const lf_model *m, const double *p, const lf_history *h,
 }
 
 /* SSR of one parameter set (no checks); allocates only for effects */
-static double ssr_of(const lf_model *m, const double *p, const lf_history *h,
+double lf_replay_ssr_one(const lf_model *m, const double *p, const lf_history *h,
                      const lf_replay_mode *rm)
 {
     double *F, s = 0.0;
@@ -101,30 +102,12 @@ int lf_replay_ssr(const lf_model *m, const double *p, const lf_history *h,
     if ((rc = lf_model_check(m, p, err)) != LF_OK)
         return rc;
     lf_replay_resolve(h, NULL, &rm);
-    s = ssr_of(m, p, h, &rm);
+    s = lf_replay_ssr_one(m, p, h, &rm);
     if (!isfinite(s))
         return lf_error_set(err, LF_EINTERNAL, "the sum of squared residuals is not finite");
     *ssr = s;
     if (n_used)
         *n_used = lf_history_count(h);
-    return LF_OK;
-}
-
-int lf_replay_ssr_batch(const lf_model *m, const double *P, size_t nsets,
-                        const lf_history *h, double *ssr, lf_error *err)
-{
-    lf_replay_mode rm;
-    long k;
-    if (!m || (!P && nsets) || !h || (!ssr && nsets))
-        return lf_error_set(err, LF_EINTERNAL, "lf_replay_ssr_batch: NULL argument");
-    if (!h->f)
-        return lf_error_set(err, LF_EDATA, "the history has no measured force");
-    lf_replay_resolve(h, NULL, &rm);
-#pragma omp parallel for schedule(dynamic, 1)
-    for (k = 0; k < (long)nsets; k++) {
-        const double *p = P + (size_t)k * m->np;
-        ssr[k] = lf_model_check(m, p, NULL) != LF_OK ? NAN : ssr_of(m, p, h, &rm);
-    }
     return LF_OK;
 }
 

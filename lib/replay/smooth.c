@@ -31,10 +31,11 @@
 
 #include "lugrefit/model.h"
 #include "replay/kernel.h"
+#include "replay/simd.h"
 
 #if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__) && \
     !defined(__SANITIZE_ADDRESS__)
-#define LF_CLONES __attribute__((target_clones("avx2", "default")))
+#define LF_CLONES __attribute__((target_clones("arch=x86-64-v4", "avx2", "default")))
 #else
 #define LF_CLONES
 #endif
@@ -301,73 +302,188 @@ static void interval_update(const double *p, double ua, double ub, double v, dou
 
 /* ---- the vectorised preparation -------------------------------------- */
 
-/* The vectorised pass's flag of an interval (> 0: redo it with pieces):
- * a reversal inside that is not negligible, an |v| extremum inside whose
- * ε_v exceeds tol, or the one-piece ε above tol — the tests of
- * lf_bt_pieces / lf_bt_err without branches or divisions.  rho = the mean
- * of 1/g at the ends, r = σ0·|v|·h·rho, inv_r = 1/r (0 at rest),
- * kn = 0.8578·|Fs − Fc|/vs. */
-static inline double interval_flag(double s0, double ua, double uu, double vi, double hh,
-                                   double ga, double gb, double rho, double r, double inv_r,
-                                   double kn, double tol)
+/* The vectorised pass's flag of an interval (1: redo it with pieces): a
+ * reversal inside that is not negligible, an |v| extremum inside whose ε_v
+ * exceeds tol, or the one-piece ε above tol — the tests of lf_bt_pieces /
+ * lf_bt_err without branches or divisions.  What depends on the stroke
+ * alone (s_geom) is computed once per interval; what depends on the
+ * parameters too (s_interval) per parameter set.  On LF_VW intervals at
+ * once (simd.h: consecutive intervals of one set, or one interval of
+ * LF_VW sets). */
+typedef struct s_geo {
+    lf_vd sg;     /* sign of the chord velocity */
+    lf_vd av, au; /* |v|, |u_b| */
+    lf_vd vm;     /* max(|u_a|, |u_b|, |v|) */
+    lf_vd du;     /* |u_b − u_a| */
+    lf_vd w4w4;   /* W4², W4 = B² + |4C·(u_a − u_b) − B²|: the vertex's w·|4C| */
+    lf_vd cc16;   /* 16·C² */
+    /* flags as 0/1 doubles (a mask combined with another mask is
+     * scalarised by GCC 12; doubles keep the loop one vector type) */
+    lf_vd rev;    /* a reversal inside: u_a·u_b < 0, or v against u_a or u_b, or a
+                     root of q inside (vertex inside with q(s*) of the other sign) */
+    lf_vd inside; /* the vertex s* = −B/(2C) lies in (0, 1) */
+} s_geo;
+
+LF_VI void s_geom(lf_vd ua, lf_vd uu, lf_vd vi, s_geo *G)
 {
-    const double Bq = -4.0 * ua - 2.0 * uu + 6.0 * vi, Cq = 3.0 * ua + 3.0 * uu - 6.0 * vi;
-    const double num = -Bq, den = 2.0 * Cq;
-    const double aa = fabs(ua), ab = fabs(uu), av = fabs(vi), du = fabs(uu - ua);
-    const double vm0 = aa > ab ? aa : ab, vm = vm0 > av ? vm0 : av;
-    const double rmin1 = r < 1.0 ? r : 1.0;
-    /* 1/|v| = σ0·h·ρ/r */
-    const double inv_v = s0 * hh * rho * inv_r;
-    /* ε of one piece: 0.3·A·Q, A = |Δg|·ρ, Q = |Δu|/|v|·min(1, r) */
-    const double Q = r < 1.0 ? du * s0 * hh * rho : du * inv_v;
-    const double fe = LF_BETWEEN_ERRC * fabs(gb - ga) * rho * Q > tol ? 1.0 : 0.0;
-    /* the flags as 0/1 doubles, so that the loop stays one vector type */
-    const double big = s0 * hh * vm * rho >= LF_BETWEEN_NEGLIGIBLE ? 1.0 : 0.0;
-    const double f1 = ua * uu < 0.0 ? 1.0 : 0.0;
-    const double f2 = vi * ua < 0.0 ? 1.0 : (vi * uu < 0.0 ? 1.0 : 0.0);
-    const double inside = num * den > 0.0 ? (fabs(num) < fabs(den) ? 1.0 : 0.0) : 0.0;
-    const double f3 = (ua * Cq - 0.25 * Bq * Bq) * Cq * (ua + uu) < 0.0 ? inside : 0.0;
-    /* the vertex's ε_v = 0.3·κ·w²/|v|·min(1, r), κ = kn·ρ, with
-     * w·|4C| = B² + |4C·(u_a − u_b) − B²| (q(s*) − u_a = −B²/(4C)) */
-    const double W4 = Bq * Bq + fabs(4.0 * Cq * (ua - uu) - Bq * Bq);
-    const double f4 = LF_BETWEEN_ERRC * kn * rho * W4 * W4 * inv_v * rmin1 > tol * 16.0 * Cq * Cq
-                          ? inside
-                          : 0.0;
-    return big * (f1 + f2 + f3 + f4) + fe;
+    const lf_vd Bq = -4.0 * ua - 2.0 * uu + 6.0 * vi, Cq = 3.0 * ua + 3.0 * uu - 6.0 * vi;
+    const lf_vd num = -Bq, den = 2.0 * Cq, aa = lf_v_abs(ua);
+    const lf_vd f1 = lf_v_one_if(ua * uu < 0.0);
+    const lf_vd f2 = lf_v_one_if(vi * ua < 0.0) + lf_v_one_if(vi * uu < 0.0);
+    const lf_vd inside =
+        lf_v_one_if(num * den > 0.0) * lf_v_one_if(lf_v_abs(num) < lf_v_abs(den));
+    const lf_vd f3 = lf_v_one_if((ua * Cq - 0.25 * Bq * Bq) * Cq * (ua + uu) < 0.0) * inside;
+    const lf_vd W4 = Bq * Bq + lf_v_abs(4.0 * Cq * (ua - uu) - Bq * Bq);
+    G->sg = lf_v_sign(vi);
+    G->av = lf_v_abs(vi);
+    G->au = lf_v_abs(uu);
+    G->vm = lf_v_max(lf_v_max(aa, G->au), G->av);
+    G->du = lf_v_abs(uu - ua);
+    G->w4w4 = W4 * W4;
+    G->cc16 = 16.0 * (Cq * Cq);
+    G->rev = f1 + f2 + f3;
+    G->inside = inside;
+}
+
+/* The level at a sample and its inverse. */
+LF_VI void s_level(lf_vd u, lf_vd inv_vs, lf_vd fc, lf_vd dfs, lf_vd *g, lf_vd *ig)
+{
+    lf_vd r = u * inv_vs;
+    *g = fc + dfs * lf_v_exp_nonpos(-(r * r));
+    *ig = 1.0 / *g;
+}
+
+/* The one-piece update (E, C) and output gain K of intervals of geometry
+ * G and length hh, from the levels ga, gb (inverses ia, ib) at their ends;
+ * *rho, *r, *inv_r for s_flag. */
+LF_VI void s_update(const s_geo *G, lf_vd hh, lf_vd ga, lf_vd gb, lf_vd ia, lf_vd ib, lf_vd s0,
+                    lf_vd inv_s0, lf_vd *E, lf_vd *C, lf_vd *K, lf_vd *rho_out, lf_vd *r_out,
+                    lf_vd *inv_r_out)
+{
+    const lf_vd rho = 0.5 * (ia + ib);
+    const lf_vd r = s0 * G->av * hh * rho, e = lf_v_exp_nonpos(-r);
+    const lf_vd inv_r = lf_v_sel(r > 0.0, 1.0 / r, lf_v_set1(0.0));
+    const lf_vd phi = lf_v_sel(r < 1e-3, 1.0 - r * (0.5 - r * (1.0 / 6.0 - r * (1.0 / 24.0))),
+                               (1.0 - e) * inv_r);
+    const lf_vd za = G->sg * ga * inv_s0, zb = G->sg * gb * inv_s0;
+    *E = e;
+    *C = zb - za * e - (zb - za) * phi;
+    *K = s0 * G->au * ib;
+    *rho_out = rho;
+    *r_out = r;
+    *inv_r_out = inv_r;
+}
+
+/* The one-piece criterion (3) and the negligible-motion test (1) of
+ * intervals of geometry G: *fe = 1 where ε exceeds tol, *big = 1 where the
+ * bristles move enough for a reversal to count; *inv_v = 1/|v|. */
+LF_VI void s_flag_piece(const s_geo *G, lf_vd hh, lf_vd ga, lf_vd gb, lf_vd s0, lf_vd rho,
+                        lf_vd r, lf_vd inv_r, lf_vd tol, lf_vd *fe, lf_vd *big, lf_vd *inv_v)
+{
+    /* 1/|v| = σ0·h·ρ/r;  ε of one piece: 0.3·A·Q, A = |Δg|·ρ, Q = |Δu|/|v|·min(1, r) */
+    const lf_vd s0hr = s0 * hh * rho, iv = s0hr * inv_r;
+    const lf_vd Q = lf_v_sel(r < 1.0, G->du * s0hr, G->du * iv);
+    *fe = lf_v_one_if(LF_BETWEEN_ERRC * lf_v_abs(gb - ga) * rho * Q > tol);
+    *big = lf_v_one_if(s0hr * G->vm >= LF_BETWEEN_NEGLIGIBLE);
+    *inv_v = iv;
+}
+
+/* The flag (> 0: redo with pieces) of intervals of geometry G. */
+LF_VI lf_vd s_flag(const s_geo *G, lf_vd hh, lf_vd ga, lf_vd gb, lf_vd s0, lf_vd kn, lf_vd rho,
+                   lf_vd r, lf_vd inv_r, lf_vd tol)
+{
+    lf_vd fe, big, inv_v, f4;
+    s_flag_piece(G, hh, ga, gb, s0, rho, r, inv_r, tol, &fe, &big, &inv_v);
+    /* the vertex's ε_v = 0.3·κ·w²/|v|·min(1, r), κ = kn·ρ, against tol */
+    f4 = lf_v_one_if(LF_BETWEEN_ERRC * kn * rho * G->w4w4 * inv_v * lf_v_min(r, lf_v_set1(1.0)) >
+                     tol * G->cc16) *
+         G->inside;
+    return big * (G->rev + f4) + fe;
+}
+
+/* s_update and s_flag. */
+LF_VI void s_interval(const s_geo *G, lf_vd hh, lf_vd ga, lf_vd gb, lf_vd ia, lf_vd ib,
+                      lf_vd s0, lf_vd inv_s0, lf_vd kn, lf_vd tol, lf_vd *E, lf_vd *C, lf_vd *K,
+                      lf_vd *FL)
+{
+    lf_vd rho, r, inv_r;
+    s_update(G, hh, ga, gb, ia, ib, s0, inv_s0, E, C, K, &rho, &r, &inv_r);
+    *FL = s_flag(G, hh, ga, gb, s0, kn, rho, r, inv_r, tol);
+}
+
+/* x[j..j+LF_VW−1] of an array of cnt values, past cnt copies of the last
+ * (the tail of a block: kept out of line, so that the vector loops load
+ * whole vectors). */
+static void load_padded(const double *x, size_t j, size_t cnt, double *pad)
+{
+    size_t k;
+    for (k = 0; k < LF_VW; k++)
+        pad[k] = x[j + k < cnt ? j + k : cnt - 1];
+}
+
+/* The geometry and lengths of intervals j..j+LF_VW−1 of a block of m
+ * intervals. */
+LF_VI void load_geom(const double *tb, const double *vb, const double *ub, size_t j, size_t m,
+                     s_geo *G, lf_vd *hh)
+{
+    if (j + LF_VW <= m) {
+        s_geom(lf_v_load(ub + j), lf_v_load(ub + j + 1), lf_v_load(vb + j), G);
+        *hh = lf_v_load(tb + j + 1) - lf_v_load(tb + j);
+    } else {
+        double a[LF_VW], b[LF_VW], c[LF_VW], d[LF_VW], e[LF_VW];
+        load_padded(ub, j, m + 1, a);
+        load_padded(ub + 1, j, m, b);
+        load_padded(vb, j, m, c);
+        load_padded(tb + 1, j, m, d);
+        load_padded(tb, j, m, e);
+        s_geom(lf_v_load(a), lf_v_load(b), lf_v_load(c), G);
+        *hh = lf_v_load(d) - lf_v_load(e);
+    }
+}
+
+/* The level of samples j..j+LF_VW−1 of the m+1 of a block. */
+LF_VI lf_vd load_u(const double *ub, size_t j, size_t m)
+{
+    double a[LF_VW];
+    if (j + LF_VW <= m + 1)
+        return lf_v_load(ub + j);
+    load_padded(ub, j, m + 1, a);
+    return lf_v_load(a);
 }
 
 /* Intervals i0..i0+m-1 (tb = t + i0 - 1, vb = v + i0, ub = u + i0 - 1, so
  * that interval j runs from tb[j] to tb[j+1] with slopes ub[j], ub[j+1]).
  * G, IG: m+1 levels and their inverses at the samples i0-1..i0+m-1;
- * E, C, K, FL: m values. */
-LF_CLONES LF_NOPC static void prepare(const double *restrict p, const double *restrict tb,
-                                      const double *restrict vb, const double *restrict ub,
-                                      size_t m, double tol, double *restrict E,
-                                      double *restrict C, double *restrict K,
-                                      double *restrict G, double *restrict IG,
-                                      double *restrict FL)
+ * E, C, K, FL: m values.  The arrays hold LF_BLOCK + LF_VW values (the
+ * vector passes run past m: junk there). */
+LF_CLONES static void prepare(const double *restrict p, const double *restrict tb,
+                              const double *restrict vb, const double *restrict ub, size_t m,
+                              double tol, double *restrict E, double *restrict C,
+                              double *restrict K, double *restrict G, double *restrict IG,
+                              double *restrict FL)
 {
-    const double inv_vs = 1.0 / p[LF_P_VS], fc = p[LF_P_FC], dfs = p[LF_P_FS] - p[LF_P_FC];
-    const double s0 = p[LF_P_SIGMA0], inv_s0 = 1.0 / s0, kn = LF_BETWEEN_KAPPA * fabs(dfs) * inv_vs;
+    const double dfs_ = p[LF_P_FS] - p[LF_P_FC], inv_vs_ = 1.0 / p[LF_P_VS];
+    const lf_vd inv_vs = lf_v_set1(inv_vs_), fc = lf_v_set1(p[LF_P_FC]);
+    const lf_vd dfs = lf_v_set1(dfs_), s0 = lf_v_set1(p[LF_P_SIGMA0]);
+    const lf_vd inv_s0 = lf_v_set1(1.0 / p[LF_P_SIGMA0]), vtol = lf_v_set1(tol);
+    const lf_vd kn = lf_v_set1(LF_BETWEEN_KAPPA * fabs(dfs_) * inv_vs_);
     size_t j;
-    for (j = 0; j <= m; j++) {
-        double r = ub[j] * inv_vs;
-        G[j] = fc + dfs * lf_exp_nonpos_inline(-(r * r));
-        IG[j] = 1.0 / G[j];
+    for (j = 0; j <= m; j += LF_VW) {
+        lf_vd g, ig;
+        s_level(load_u(ub, j, m), inv_vs, fc, dfs, &g, &ig);
+        lf_v_store(G + j, g);
+        lf_v_store(IG + j, ig);
     }
-    for (j = 0; j < m; j++) {
-        const double ua = ub[j], uu = ub[j + 1], vi = vb[j], hh = tb[j + 1] - tb[j];
-        const double ga = G[j], gb = G[j + 1], rho = 0.5 * (IG[j] + IG[j + 1]);
-        const double sg = vi > 0.0 ? 1.0 : (vi < 0.0 ? -1.0 : 0.0);
-        const double r = s0 * fabs(vi) * hh * rho, e = lf_exp_nonpos_inline(-r);
-        const double inv_r = r > 0.0 ? 1.0 / r : 0.0;
-        const double phi = r < 1e-3 ? 1.0 - r * (0.5 - r * (1.0 / 6.0 - r * (1.0 / 24.0)))
-                                    : (1.0 - e) * inv_r;
-        const double za = sg * ga * inv_s0, zb = sg * gb * inv_s0;
-        E[j] = e;
-        C[j] = zb - za * e - (zb - za) * phi;
-        K[j] = s0 * fabs(uu) * IG[j + 1];
-        FL[j] = interval_flag(s0, ua, uu, vi, hh, ga, gb, rho, r, inv_r, kn, tol);
+    for (j = 0; j < m; j += LF_VW) {
+        s_geo geo;
+        lf_vd hh, e, c, k, fl;
+        load_geom(tb, vb, ub, j, m, &geo, &hh);
+        s_interval(&geo, hh, lf_v_load(G + j), lf_v_load(G + j + 1), lf_v_load(IG + j),
+                   lf_v_load(IG + j + 1), s0, inv_s0, kn, vtol, &e, &c, &k, &fl);
+        lf_v_store(E + j, e);
+        lf_v_store(C + j, c);
+        lf_v_store(K + j, k);
+        lf_v_store(FL + j, fl);
     }
 }
 
@@ -382,15 +498,14 @@ LF_CLONES LF_NOPC static void prepare_jac(const double *restrict p, const double
                                           double *restrict dE, double *restrict dC,
                                           double *restrict dKr)
 {
-    const double vs = p[LF_P_VS], inv_vs = 1.0 / vs, fc = p[LF_P_FC];
+    const double vs = p[LF_P_VS], inv_vs = 1.0 / vs;
     const double dfs = p[LF_P_FS] - p[LF_P_FC];
-    const double s0 = p[LF_P_SIGMA0], inv_s0 = 1.0 / s0, kn = LF_BETWEEN_KAPPA * fabs(dfs) * inv_vs;
+    const double s0 = p[LF_P_SIGMA0], inv_s0 = 1.0 / s0;
     size_t j;
+    prepare(p, tb, vb, ub, m, tol, E, C, K, G, IG, FL);
     for (j = 0; j <= m; j++) {
-        double r = ub[j] * inv_vs, es = lf_exp_nonpos_inline(-(r * r));
-        ES[j] = es;
-        G[j] = fc + dfs * es;
-        IG[j] = 1.0 / G[j];
+        double r = ub[j] * inv_vs;
+        ES[j] = lf_exp_nonpos_inline(-(r * r));
     }
     for (j = 0; j < m; j++) {
         const double ua = ub[j], uu = ub[j + 1], vi = vb[j], hh = tb[j + 1] - tb[j];
@@ -410,10 +525,6 @@ LF_CLONES LF_NOPC static void prepare_jac(const double *restrict p, const double
         const double ga1 = 1.0 - esa, ga2 = esa, ga3 = dfs * esa * 2.0 * ra * ra * inv_vs;
         const double gb1 = 1.0 - esb, gb2 = esb, gb3 = dfs * esb * 2.0 * rb * rb * inv_vs;
         double dr, dza, dzb, de;
-        E[j] = e;
-        C[j] = zb - za * e - (zb - za) * phi;
-        K[j] = s0 * fabs(uu) * ib;
-        FL[j] = interval_flag(s0, ua, uu, vi, hh, ga, gb, rho, r, inv_r, kn, tol);
         /* σ0 */
         dr = r * inv_s0;
         dza = -za * inv_s0;
@@ -466,8 +577,8 @@ static void fix_flagged(const double *p, const double *tb, const double *vb, con
 void lf_kernel_s_replay(const double *p, const double *t, const double *v, const double *u,
                         size_t n, const lf_bt_opts *o, double *force, double *zout)
 {
-    double E[LF_BLOCK], C[LF_BLOCK], K[LF_BLOCK], G[LF_BLOCK + 1], IG[LF_BLOCK + 1];
-    double FL[LF_BLOCK];
+    double E[LF_BLOCK + LF_VW], C[LF_BLOCK + LF_VW], K[LF_BLOCK + LF_VW];
+    double G[LF_BLOCK + LF_VW], IG[LF_BLOCK + LF_VW], FL[LF_BLOCK + LF_VW];
     const double s0 = p[LF_P_SIGMA0], s1 = p[LF_P_SIGMA1], s2 = p[LF_P_SIGMA2];
     double z = 0.0;
     size_t i0, j;
@@ -495,8 +606,8 @@ double lf_kernel_s_ssr(const double *p, const double *t, const double *v, const 
                        const double *f, const unsigned char *mask, size_t n,
                        const lf_bt_opts *o)
 {
-    double E[LF_BLOCK], C[LF_BLOCK], K[LF_BLOCK], G[LF_BLOCK + 1], IG[LF_BLOCK + 1];
-    double FL[LF_BLOCK];
+    double E[LF_BLOCK + LF_VW], C[LF_BLOCK + LF_VW], K[LF_BLOCK + LF_VW];
+    double G[LF_BLOCK + LF_VW], IG[LF_BLOCK + LF_VW], FL[LF_BLOCK + LF_VW];
     const double s0 = p[LF_P_SIGMA0], s1 = p[LF_P_SIGMA1], s2 = p[LF_P_SIGMA2];
     double z = 0.0, ssr, r;
     size_t i0, j;
@@ -523,8 +634,8 @@ void lf_kernel_s_vp_sums(const double *p, const double *t, const double *v, cons
                          const double *f, const unsigned char *mask, size_t n,
                          const lf_bt_opts *o, double *sums)
 {
-    double E[LF_BLOCK], C[LF_BLOCK], K[LF_BLOCK], G[LF_BLOCK + 1], IG[LF_BLOCK + 1];
-    double FL[LF_BLOCK];
+    double E[LF_BLOCK + LF_VW], C[LF_BLOCK + LF_VW], K[LF_BLOCK + LF_VW];
+    double G[LF_BLOCK + LF_VW], IG[LF_BLOCK + LF_VW], FL[LF_BLOCK + LF_VW];
     const double s0 = p[LF_P_SIGMA0];
     double z = 0.0, S0 = 0, S1 = 0, S2 = 0, S3 = 0, S4 = 0, S5 = 0;
     size_t i0, j;
@@ -568,10 +679,10 @@ void lf_kernel_s_vp_sums(const double *p, const double *t, const double *v, cons
 void lf_kernel_s_jacobian(const double *p, const double *t, const double *v, const double *u,
                           size_t n, size_t np, const lf_bt_opts *o, double *force, double *dF)
 {
-    double E[LF_BLOCK], C[LF_BLOCK], K[LF_BLOCK], G[LF_BLOCK + 1], IG[LF_BLOCK + 1];
+    double E[LF_BLOCK + LF_VW], C[LF_BLOCK + LF_VW], K[LF_BLOCK + LF_VW];
+    double G[LF_BLOCK + LF_VW], IG[LF_BLOCK + LF_VW], FL[LF_BLOCK + LF_VW];
     double ES[LF_BLOCK + 1];
     double dE[NG * LF_BLOCK], dC[NG * LF_BLOCK], dKr[3 * LF_BLOCK];
-    double FL[LF_BLOCK];
     const double s0 = p[LF_P_SIGMA0], s1 = p[LF_P_SIGMA1], s2 = p[LF_P_SIGMA2];
     const double inv_s0 = 1.0 / s0;
     double z = 0.0, d0 = 0.0, d1 = 0.0, d2 = 0.0, d3 = 0.0;
@@ -607,4 +718,197 @@ void lf_kernel_s_jacobian(const double *p, const double *t, const double *v, con
             force[i] = s0 * z + s1 * w + s2 * ui;
         }
     }
+}
+
+/* ---- the batched kernel (kernel.h): LF_LANES sets in lock-step ---------
+ * Per block of LF_SBLOCK intervals: the levels at the samples, the
+ * one-piece updates and flags of every lane (s_level, s_interval: the
+ * one-set pass's functions, with the lanes in the vector's elements); the
+ * flagged (lane, interval) pairs redone by the scalar piece code with that
+ * lane's parameters; then the lanes' chains, side by side. */
+#define LF_SBLOCK 64
+
+typedef struct s_lane_block {
+    lf_vd G[LF_SBLOCK + 1], IG[LF_SBLOCK + 1];
+    lf_vd E[LF_SBLOCK], C[LF_SBLOCK], K[LF_SBLOCK], FL[LF_SBLOCK];
+    /* the intervals' geometry (s_geo's fields), one value per interval */
+    double sg[LF_SBLOCK], av[LF_SBLOCK], au[LF_SBLOCK], vm[LF_SBLOCK], du[LF_SBLOCK];
+    double w4w4[LF_SBLOCK], cc16[LF_SBLOCK], rev[LF_SBLOCK], inside[LF_SBLOCK];
+    double hh[LF_SBLOCK];
+} s_lane_block;
+
+typedef struct s_lane_par {
+    lf_vd s0, s1, s2, fc, df, inv_vs, inv_s0, kn;
+} s_lane_par;
+
+LF_VI void s_lane_par_load(const lf_lanes *L, s_lane_par *q)
+{
+    q->s0 = lf_v_load(L->s0);
+    q->s1 = lf_v_load(L->s1);
+    q->s2 = lf_v_load(L->s2);
+    q->fc = lf_v_load(L->fc);
+    q->df = lf_v_load(L->df);
+    q->inv_vs = lf_v_load(L->inv_vs);
+    q->inv_s0 = lf_v_load(L->inv_s0);
+    q->kn = lf_v_load(L->kn);
+}
+
+LF_VI void prepare_lanes(const s_lane_par *q, const double *restrict tb,
+                         const double *restrict vb, const double *restrict ub, size_t m,
+                         double tol, s_lane_block *restrict B)
+{
+    const lf_vd vtol = lf_v_set1(tol);
+    size_t j;
+    for (j = 0; j < m; j += LF_VW) {
+        s_geo g;
+        lf_vd hh;
+        load_geom(tb, vb, ub, j, m, &g, &hh);
+        lf_v_store(B->sg + j, g.sg);
+        lf_v_store(B->av + j, g.av);
+        lf_v_store(B->au + j, g.au);
+        lf_v_store(B->vm + j, g.vm);
+        lf_v_store(B->du + j, g.du);
+        lf_v_store(B->w4w4 + j, g.w4w4);
+        lf_v_store(B->cc16 + j, g.cc16);
+        lf_v_store(B->rev + j, g.rev);
+        lf_v_store(B->inside + j, g.inside);
+        lf_v_store(B->hh + j, hh);
+    }
+    for (j = 0; j <= m; j++)
+        s_level(lf_v_set1(ub[j]), q->inv_vs, q->fc, q->df, &B->G[j], &B->IG[j]);
+    for (j = 0; j < m; j++) {
+        s_geo g;
+        g.sg = lf_v_set1(B->sg[j]);
+        g.av = lf_v_set1(B->av[j]);
+        g.au = lf_v_set1(B->au[j]);
+        g.vm = lf_v_set1(B->vm[j]);
+        g.du = lf_v_set1(B->du[j]);
+        g.w4w4 = lf_v_set1(B->w4w4[j]);
+        g.cc16 = lf_v_set1(B->cc16[j]);
+        g.rev = lf_v_set1(B->rev[j]);
+        g.inside = lf_v_set1(B->inside[j]);
+        const lf_vd hh = lf_v_set1(B->hh[j]);
+        lf_vd rho, r, inv_r;
+        s_update(&g, hh, B->G[j], B->G[j + 1], B->IG[j], B->IG[j + 1], q->s0, q->inv_s0,
+                 &B->E[j], &B->C[j], &B->K[j], &rho, &r, &inv_r);
+        if (B->rev[j] == 0.0 && B->inside[j] == 0.0) {
+            /* no reversal and no vertex inside (the same in every lane): only
+             * the one-piece criterion can flag it (s_flag's value is fe) */
+            lf_vd big, inv_v;
+            s_flag_piece(&g, hh, B->G[j], B->G[j + 1], q->s0, rho, r, inv_r, vtol, &B->FL[j],
+                         &big, &inv_v);
+        } else {
+            B->FL[j] = s_flag(&g, hh, B->G[j], B->G[j + 1], q->s0, q->kn, rho, r, inv_r, vtol);
+        }
+    }
+}
+
+static void fix_flagged_lanes(const lf_lanes *L, const double *tb, const double *vb,
+                              const double *ub, size_t m, const lf_bt_opts *o, s_lane_block *B)
+{
+    size_t j, l;
+    for (j = 0; j < m; j++) {
+        double fl[LF_LANES], e[LF_LANES], c[LF_LANES];
+        int any = o->substeps > 1;
+        lf_v_store(fl, B->FL[j]);
+        for (l = 0; l < LF_LANES; l++)
+            any |= fl[l] != 0.0;
+        if (!any)
+            continue;
+        lf_v_store(e, B->E[j]);
+        lf_v_store(c, B->C[j]);
+        for (l = 0; l < LF_LANES; l++) {
+            bt_step st;
+            if (fl[l] == 0.0 && o->substeps <= 1)
+                continue;
+            interval_update(L->p[l], ub[j], ub[j + 1], vb[j], tb[j + 1] - tb[j], o, 0, &st);
+            e[l] = st.e;
+            c[l] = st.c;
+        }
+        B->E[j] = lf_v_load(e);
+        B->C[j] = lf_v_load(c);
+    }
+}
+
+LF_CLONES void lf_kernel_s_ssr_lanes(const lf_lanes *L, const double *t, const double *v,
+                                     const double *u, const double *f,
+                                     const unsigned char *mask, size_t n, const lf_bt_opts *o,
+                                     double *ssr)
+{
+    s_lane_block B;
+    s_lane_par q;
+    lf_vd z = lf_v_set1(0.0), s = z;
+    size_t i0, j;
+    s_lane_par_load(L, &q);
+    if (n && (!mask || mask[0])) {
+        lf_vd r = f[0] - (q.s1 + q.s2) * u[0];
+        s = r * r;
+    }
+    for (i0 = 1; i0 < n; i0 += LF_SBLOCK) {
+        size_t m = n - i0 < LF_SBLOCK ? n - i0 : LF_SBLOCK;
+        const double *tb = t + i0 - 1, *vb = v + i0, *ub = u + i0 - 1;
+        prepare_lanes(&q, tb, vb, ub, m, o->tol, &B);
+        fix_flagged_lanes(L, tb, vb, ub, m, o, &B);
+        for (j = 0; j < m; j++) {
+            const double uu = u[i0 + j], ff = f[i0 + j];
+            lf_vd r;
+            z = B.E[j] * z + B.C[j];
+            r = ff - (q.s0 * z + q.s1 * (uu - B.K[j] * z) + q.s2 * uu);
+            if (!mask || mask[i0 + j])
+                s += r * r;
+        }
+    }
+    lf_v_store(ssr, s);
+}
+
+LF_CLONES void lf_kernel_s_vp_sums_lanes(const lf_lanes *L, const double *t, const double *v,
+                                         const double *u, const double *f,
+                                         const unsigned char *mask, size_t n,
+                                         const lf_bt_opts *o, double *sums)
+{
+    s_lane_block B;
+    s_lane_par q;
+    lf_vd z = lf_v_set1(0.0), S0 = z, S1 = z, S2 = z, S3 = z, S4 = z, S5 = z;
+    double out[6][LF_LANES];
+    size_t i0, j, l, k;
+    s_lane_par_load(L, &q);
+    if (n && (!mask || mask[0])) {
+        double w = u[0], y = f[0];
+        S0 += w * w;
+        S1 += w * u[0];
+        S2 += u[0] * u[0];
+        S3 += w * y;
+        S4 += u[0] * y;
+        S5 += y * y;
+    }
+    for (i0 = 1; i0 < n; i0 += LF_SBLOCK) {
+        size_t m = n - i0 < LF_SBLOCK ? n - i0 : LF_SBLOCK;
+        const double *tb = t + i0 - 1, *vb = v + i0, *ub = u + i0 - 1;
+        prepare_lanes(&q, tb, vb, ub, m, o->tol, &B);
+        fix_flagged_lanes(L, tb, vb, ub, m, o, &B);
+        for (j = 0; j < m; j++) {
+            const double uu = u[i0 + j], ff = f[i0 + j];
+            lf_vd w, y;
+            z = B.E[j] * z + B.C[j];
+            if (mask && !mask[i0 + j])
+                continue;
+            w = uu - B.K[j] * z;
+            y = ff - q.s0 * z;
+            S0 += w * w;
+            S1 += w * uu;
+            S2 += uu * uu;
+            S3 += w * y;
+            S4 += uu * y;
+            S5 += y * y;
+        }
+    }
+    lf_v_store(out[0], S0);
+    lf_v_store(out[1], S1);
+    lf_v_store(out[2], S2);
+    lf_v_store(out[3], S3);
+    lf_v_store(out[4], S4);
+    lf_v_store(out[5], S5);
+    for (l = 0; l < LF_LANES; l++)
+        for (k = 0; k < 6; k++)
+            sums[l * 6 + k] = out[k][l];
 }

@@ -54,6 +54,9 @@ typedef struct lf_replay_options {
                           off (reversals are still split) */
     unsigned substeps; /* smooth: at least this many equal sub-steps per
                           monotone piece (default 1; for convergence checks) */
+    int threads;       /* batched calls: OpenMP threads over the parameter
+                          sets; 0 (the default) = the OpenMP default
+                          (lf_threads_set, OMP_NUM_THREADS), 1 = none */
 } lf_replay_options;
 
 /* Fills *o with the defaults above.  o must not be NULL. */
@@ -77,11 +80,33 @@ int lf_replay_ssr(const lf_model *m, const double *p, const lf_history *h,
                   double *ssr, size_t *n_used, lf_error *err);
 
 /* SSR for many parameter sets at once: P is row-major nsets × m->np, ssr
- * has nsets entries (NaN for a set that is invalid).  Runs the sets in
- * parallel (OpenMP) when available.  Returns LF_OK unless the arguments
- * are unusable. */
+ * has nsets entries (NaN for a set that is invalid).  The batched kernel:
+ * the sets of the base model are stepped LF_BATCH_LANES at a time in
+ * lock-step, in SIMD lanes; a model with effects is replayed set by set.
+ * The groups run in parallel (OpenMP).  Each set's SSR is the same, bit
+ * for bit, as lf_replay_ssr's for it, whatever nsets, the set's position
+ * in P and the number of threads.  Returns LF_OK unless the arguments are
+ * unusable (LF_EINTERNAL, or LF_EDATA when h has no force). */
 int lf_replay_ssr_batch(const lf_model *m, const double *P, size_t nsets,
                         const lf_history *h, double *ssr, lf_error *err);
+
+/* lf_replay_ssr_batch with explicit options (NULL = the defaults): the
+ * between-sample model and the threads. */
+int lf_replay_ssr_batch_opt(const lf_model *m, const double *P, size_t nsets,
+                            const lf_history *h, const lf_replay_options *opt, double *ssr,
+                            lf_error *err);
+
+/* The variable-projection sums (lf_replay_vp_sums_opt) of many parameter
+ * sets at once, with the batched kernel: P row-major nsets × m->np; sums
+ * row-major nsets × 6, a row of NaN for an invalid set.  Bit for bit what
+ * lf_replay_vp_sums_opt gives for each set.  The base model only (its
+ * effect parameters, if any, are ignored, as in lf_replay_vp_sums). */
+int lf_replay_vp_sums_batch(const lf_model *m, const double *P, size_t nsets,
+                            const lf_history *h, const lf_replay_options *opt, double *sums,
+                            lf_error *err);
+
+/* Parameter sets per SIMD group of the batched kernel. */
+#define LF_BATCH_LANES 8
 
 /* Summary statistics of a replay (the `replay --json` keys). */
 typedef struct lf_replay_stats {
