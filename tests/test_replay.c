@@ -767,11 +767,41 @@ static void test_batch_is_bit_identical(void **state)
                 for (k = 0; k < nb; k++)
                     assert_true(ssr2[k] == ssr[13 + k]);
             }
+            /* sets sharing a trajectory (only σ1, σ2 differ: one replay for
+             * all, lf_kernel_cells_ssr), mixed with others */
+            {
+                double PS[11 * LF_P_NBASE], ss[11];
+                for (k = 0; k < 11; k++) {
+                    double *p = PS + k * LF_P_NBASE;
+                    memcpy(p, P13, sizeof P13);
+                    if (k < 9) {
+                        p[LF_P_SIGMA1] *= 0.5 * (double)(k % 3);
+                        p[LF_P_SIGMA2] *= 0.9 + 0.05 * (double)(k / 3);
+                    } else {
+                        p[LF_P_FS] *= 1.01 + 0.01 * (double)k;
+                    }
+                }
+                assert_int_equal(lf_replay_ssr_batch(m, PS, 11, h, ss, NULL), LF_OK);
+                for (k = 0; k < 11; k++) {
+                    double s;
+                    assert_int_equal(lf_replay_ssr(m, PS + k * LF_P_NBASE, h, &s, NULL, NULL),
+                                     LF_OK);
+                    assert_true(ss[k] == s);
+                }
+            }
             /* the Jacobian's force is the replay's, bit for bit */
             assert_int_equal(lf_replay(m, P, h, F, NULL, NULL), LF_OK);
             assert_int_equal(lf_replay_jacobian(m, P, h, F2, dF, NULL), LF_OK);
             for (i = 0; i < h->n; i++)
                 assert_true(F[i] == F2[i]);
+            /* and the sum of squares of the stored force is the SSR's */
+            {
+                lf_replay_stats st;
+                double s;
+                assert_int_equal(lf_replay_stats_compute(h, F, &st, NULL), LF_OK);
+                assert_int_equal(lf_replay_ssr(m, P, h, &s, NULL, NULL), LF_OK);
+                assert_true(st.ssr == s);
+            }
         }
     /* a model with effects: set by set, the same as lf_replay_ssr */
     {

@@ -23,6 +23,7 @@
 #endif
 
 #define LF_LANES_MIN 3 /* a group smaller than this runs the one-set kernel */
+#define LF_SHARE_MIN 4 /* sets sharing a trajectory: from this many, one replay for all */
 
 static int nthreads_of(const lf_replay_options *o, size_t tasks)
 {
@@ -62,14 +63,102 @@ static size_t group_rows(const lf_model *m, const double *P, const size_t *idx, 
     return cnt;
 }
 
+/* The order of sets by the parameters their trajectory depends on (σ0, Fc,
+ * Fs, vs), ties by position: sets that differ only in σ1, σ2 end up side
+ * by side. */
+typedef struct set_key {
+    double k[4];
+    size_t idx;
+} set_key;
+
+static int cmp_key(const void *pa, const void *pb)
+{
+    const set_key *a = pa, *b = pb;
+    int q;
+    for (q = 0; q < 4; q++)
+        if (a->k[q] != b->k[q])
+            return a->k[q] < b->k[q] ? -1 : 1;
+    return (a->idx > b->idx) - (a->idx < b->idx);
+}
+
+/* The runs of valid sets (by index into P) that share a trajectory, at
+ * least LF_SHARE_MIN long: *shared gets their sets in run order, runs[r]
+ * the start of run r (runs[nruns] = the end); the others go to *rest.
+ * Returns 0, or -1 when memory runs out. */
+static int share_runs(const lf_model *m, const double *P, const size_t *idx, size_t nv,
+                      size_t *shared, size_t *runs, size_t *nruns, size_t *rest, size_t *nrest)
+{
+    set_key *K = malloc((nv ? nv : 1) * sizeof *K);
+    size_t i, j, ns = 0, nr = 0, nq = 0;
+    if (!K)
+        return -1;
+    for (i = 0; i < nv; i++) {
+        const double *p = P + idx[i] * m->np;
+        K[i].k[0] = p[LF_P_SIGMA0];
+        K[i].k[1] = p[LF_P_FC];
+        K[i].k[2] = p[LF_P_FS];
+        K[i].k[3] = p[LF_P_VS];
+        K[i].idx = idx[i];
+    }
+    qsort(K, nv, sizeof *K, cmp_key);
+    for (i = 0; i < nv; i = j) {
+        for (j = i + 1; j < nv && memcmp(K[j].k, K[i].k, sizeof K[i].k) == 0; j++)
+            ;
+        if (j - i >= LF_SHARE_MIN) {
+            runs[nr++] = ns;
+            for (; i < j; i++)
+                shared[ns++] = K[i].idx;
+        } else {
+            for (; i < j; i++)
+                rest[nq++] = K[i].idx;
+        }
+    }
+    runs[nr] = ns;
+    *nruns = nr;
+    *nrest = nq;
+    free(K);
+    return 0;
+}
+
+/* One run of sets sharing a trajectory: one replay for z and w, then every
+ * set's sum (lf_kernel_cells_ssr).  Returns -1 when memory runs out. */
+static int run_shared(const lf_model *m, const double *P, const size_t *sets, size_t cnt,
+                      const lf_history *h, const lf_replay_mode *rm, double *ssr)
+{
+    const double *p0 = P + sets[0] * m->np;
+    double *zw = malloc(2 * h->n * sizeof *zw), *s12 = malloc(3 * cnt * sizeof *s12);
+    size_t k;
+    if (!zw || !s12) {
+        free(zw);
+        free(s12);
+        return -1;
+    }
+    for (k = 0; k < cnt; k++) {
+        s12[k] = P[sets[k] * m->np + LF_P_SIGMA1];
+        s12[cnt + k] = P[sets[k] * m->np + LF_P_SIGMA2];
+    }
+    if (rm->smooth)
+        lf_kernel_s_zw(p0, h->t, h->v, h->u, h->n, &rm->bt, zw, zw + h->n);
+    else
+        lf_kernel_zw(p0, h->t, h->v, h->n, zw, zw + h->n);
+    lf_kernel_cells_ssr(zw, zw + h->n, rm->smooth ? h->u : h->v, h->f, h->mask, h->n,
+                        p0[LF_P_SIGMA0], s12, s12 + cnt, cnt, s12 + 2 * cnt);
+    for (k = 0; k < cnt; k++)
+        ssr[sets[k]] = s12[2 * cnt + k];
+    free(zw);
+    free(s12);
+    return 0;
+}
+
 int lf_replay_ssr_batch_opt(const lf_model *m, const double *P, size_t nsets,
                             const lf_history *h, const lf_replay_options *opt, double *ssr,
                             lf_error *err)
 {
     lf_replay_mode rm;
-    size_t *idx = NULL, nv, ngroups, k;
+    size_t *idx = NULL, *shared = NULL, *runs = NULL, *rest = NULL, nv, ngroups, k, nruns = 0;
+    size_t nrest = 0;
     long g;
-    int nt;
+    int nt, oom = 0;
     if (!m || (!P && nsets) || !h || (!ssr && nsets))
         return lf_error_set(err, LF_EINTERNAL, "lf_replay_ssr_batch: NULL argument");
     if (!h->f)
@@ -87,15 +176,38 @@ int lf_replay_ssr_batch_opt(const lf_model *m, const double *P, size_t nsets,
         free(idx);
         return LF_OK;
     }
-    ngroups = (nv + LF_LANES - 1) / LF_LANES;
-    nt = nthreads_of(opt, ngroups);
+    /* sets that share a trajectory (a grid over σ1 and σ2) run together;
+     * the rest in groups of LF_LANES in the lanes */
+    shared = malloc((nv + 1) * sizeof *shared);
+    runs = malloc((nv + 1) * sizeof *runs);
+    rest = malloc((nv + 1) * sizeof *rest);
+    if (!shared || !runs || !rest ||
+        share_runs(m, P, idx, nv, shared, runs, &nruns, rest, &nrest) != 0) {
+        free(idx);
+        free(shared);
+        free(runs);
+        free(rest);
+        return lf_error_set(err, LF_EINTERNAL, "out of memory");
+    }
+    ngroups = (nrest + LF_LANES - 1) / LF_LANES;
+    nt = nthreads_of(opt, ngroups + nruns);
 #pragma omp parallel for schedule(dynamic, 1) num_threads(nt)
-    for (g = 0; g < (long)ngroups; g++) {
+    for (g = 0; g < (long)(ngroups + nruns); g++) {
         double Q[LF_LANES * LF_P_NBASE], s[LF_LANES];
-        size_t l, cnt = group_rows(m, P, idx, nv, (size_t)g, Q);
+        size_t l, cnt;
+        if ((size_t)g >= ngroups) {
+            size_t r = (size_t)g - ngroups;
+            if (run_shared(m, P, shared + runs[r], runs[r + 1] - runs[r], h, &rm, ssr) != 0) {
+#pragma omp atomic write
+                oom = 1;
+            }
+            continue;
+        }
+        cnt = group_rows(m, P, rest, nrest, (size_t)g, Q);
         if (cnt < LF_LANES_MIN) {
             for (l = 0; l < cnt; l++)
-                ssr[idx[(size_t)g * LF_LANES + l]] = lf_replay_ssr_one(m, Q + l * LF_P_NBASE, h, &rm);
+                ssr[rest[(size_t)g * LF_LANES + l]] =
+                    lf_replay_ssr_one(m, Q + l * LF_P_NBASE, h, &rm);
             continue;
         }
         {
@@ -107,9 +219,14 @@ int lf_replay_ssr_batch_opt(const lf_model *m, const double *P, size_t nsets,
                 lf_kernel_ssr_lanes(&L, h->t, h->v, h->f, h->mask, h->n, s);
         }
         for (l = 0; l < cnt; l++)
-            ssr[idx[(size_t)g * LF_LANES + l]] = s[l];
+            ssr[rest[(size_t)g * LF_LANES + l]] = s[l];
     }
     free(idx);
+    free(shared);
+    free(runs);
+    free(rest);
+    if (oom)
+        return lf_error_set(err, LF_EINTERNAL, "out of memory");
     return LF_OK;
 }
 

@@ -242,6 +242,11 @@ void lf_kernel_s_jacobian(const double *p, const double *t, const double *v, con
                           size_t n, size_t np, const lf_bt_opts *o, double *force, double *dF);
 
 
+/* z and w = dz/dt of one set in the smooth model (lf_kernel_cells_ssr with
+ * vv = u). */
+void lf_kernel_s_zw(const double *p, const double *t, const double *v, const double *u, size_t n,
+                    const lf_bt_opts *o, double *z, double *w);
+
 /* The batched kernels of the smooth model (kernel.h's lanes): per lane what
  * lf_kernel_s_ssr / lf_kernel_s_vp_sums compute, bit for bit. */
 void lf_kernel_s_ssr_lanes(const lf_lanes *L, const double *t, const double *v, const double *u,

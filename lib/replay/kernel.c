@@ -171,13 +171,13 @@ double lf_kernel_ssr(const double *p, const double *t, const double *v, const do
         if (!mask) {
             for (j = 0; j < m; j++) {
                 z = E[j] * z + C[j];
-                r = f[i0 + j] - (s0 * z + s1 * A[j] * (Z[j] - z) + s2 * v[i0 + j]);
+                r = f[i0 + j] - (s0 * z + s1 * (A[j] * (Z[j] - z)) + s2 * v[i0 + j]);
                 ssr += r * r;
             }
         } else {
             for (j = 0; j < m; j++) {
                 z = E[j] * z + C[j];
-                r = f[i0 + j] - (s0 * z + s1 * A[j] * (Z[j] - z) + s2 * v[i0 + j]);
+                r = f[i0 + j] - (s0 * z + s1 * (A[j] * (Z[j] - z)) + s2 * v[i0 + j]);
                 ssr += mask[i0 + j] ? r * r : 0.0;
             }
         }
@@ -358,7 +358,7 @@ LF_CLONES void lf_kernel_ssr_lanes(const lf_lanes *restrict L, const double *res
             const double vi = v[i0 + j], fi = f[i0 + j];
             lf_vd r;
             z = B.E[j] * z + B.C[j];
-            r = fi - (q.s0 * z + q.s1 * B.A[j] * (B.Z[j] - z) + q.s2 * vi);
+            r = fi - (q.s0 * z + q.s1 * (B.A[j] * (B.Z[j] - z)) + q.s2 * vi);
             if (!mask || mask[i0 + j])
                 s += r * r;
         }
@@ -411,4 +411,67 @@ LF_CLONES void lf_kernel_vp_sums_lanes(const lf_lanes *restrict L, const double 
     for (l = 0; l < LF_LANES; l++)
         for (k = 0; k < 6; k++)
             sums[l * 6 + k] = out[k][l];
+}
+
+/* ---- a trajectory shared by many (σ1, σ2) ------------------------------ */
+
+void lf_kernel_zw(const double *p, const double *t, const double *v, size_t n, double *zo,
+                  double *wo)
+{
+    double E[LF_BLOCK], C[LF_BLOCK], A[LF_BLOCK], Z[LF_BLOCK];
+    double z = 0.0;
+    size_t i0, j;
+    if (!n)
+        return;
+    zo[0] = 0.0;
+    wo[0] = 0.0;
+    for (i0 = 1; i0 < n; i0 += LF_BLOCK) {
+        size_t m = n - i0 < LF_BLOCK ? n - i0 : LF_BLOCK;
+        prepare(p, t + i0 - 1, v + i0, m, E, C, A, Z);
+        for (j = 0; j < m; j++) {
+            z = E[j] * z + C[j];
+            zo[i0 + j] = z;
+            wo[i0 + j] = A[j] * (Z[j] - z);
+        }
+    }
+}
+
+/* Cells per pass of lf_kernel_cells_ssr: four vectors, so that each
+ * sample's broadcast values serve 32 sums. */
+#define LF_CELLS_PASS (4 * LF_VW)
+
+LF_CLONES void lf_kernel_cells_ssr(const double *restrict z, const double *restrict w,
+                                   const double *restrict vv, const double *restrict f,
+                                   const unsigned char *restrict mask, size_t n, double s0,
+                                   const double *restrict s1, const double *restrict s2,
+                                   size_t ncells, double *restrict ssr)
+{
+    size_t c0, i, l;
+    for (c0 = 0; c0 < ncells; c0 += LF_CELLS_PASS) {
+        double a1[LF_CELLS_PASS], a2[LF_CELLS_PASS], out[LF_CELLS_PASS];
+        lf_vd q1[4], q2[4], s[4];
+        size_t cnt = ncells - c0 < LF_CELLS_PASS ? ncells - c0 : LF_CELLS_PASS, g;
+        for (l = 0; l < LF_CELLS_PASS; l++) {
+            a1[l] = s1[c0 + (l < cnt ? l : 0)];
+            a2[l] = s2[c0 + (l < cnt ? l : 0)];
+        }
+        for (g = 0; g < 4; g++) {
+            q1[g] = lf_v_load(a1 + g * LF_VW);
+            q2[g] = lf_v_load(a2 + g * LF_VW);
+            s[g] = lf_v_set1(0.0);
+        }
+        for (i = 0; i < n; i++) {
+            const double s0z = s0 * z[i], wi = w[i], vi = vv[i], fi = f[i];
+            if (mask && !mask[i])
+                continue;
+            for (g = 0; g < 4; g++) {
+                lf_vd r = fi - (s0z + q1[g] * wi + q2[g] * vi);
+                s[g] += r * r;
+            }
+        }
+        for (g = 0; g < 4; g++)
+            lf_v_store(out + g * LF_VW, s[g]);
+        for (l = 0; l < cnt; l++)
+            ssr[c0 + l] = out[l];
+    }
 }

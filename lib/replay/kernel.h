@@ -92,6 +92,22 @@ void lf_lanes_make(lf_lanes *L, const double *P, size_t ld, size_t nsets);
 void lf_kernel_ssr_lanes(const lf_lanes *L, const double *t, const double *v, const double *f,
                          const unsigned char *mask, size_t n, double *ssr);
 
+/* The bristle state z[i] and its rate w[i] = dz/dt of one set (base
+ * parameters p, linear model), for lf_kernel_cells_ssr: the force is
+ * σ0·z + σ1·w + σ2·v, and z, w do not depend on σ1, σ2. */
+void lf_kernel_zw(const double *p, const double *t, const double *v, size_t n, double *z,
+                  double *w);
+
+/* The SSR of ncells sets that share the trajectory z, w (lf_kernel_zw or
+ * lf_kernel_s_zw) and σ0, and differ in σ1 = s1[c], σ2 = s2[c]:
+ *     ssr[c] = Σ mask·(f − (σ0·z + σ1·w + σ2·vv))²,
+ * vv the velocity term (v in the linear model, u in the smooth one).  The
+ * very expression of the one-set kernels, so each ssr[c] is lf_kernel_ssr's
+ * (lf_kernel_s_ssr's) for that set, bit for bit. */
+void lf_kernel_cells_ssr(const double *z, const double *w, const double *vv, const double *f,
+                         const unsigned char *mask, size_t n, double s0, const double *s1,
+                         const double *s2, size_t ncells, double *ssr);
+
 /* lf_kernel_vp_sums of each lane: sums[l*6 + k]. */
 void lf_kernel_vp_sums_lanes(const lf_lanes *L, const double *t, const double *v,
                              const double *f, const unsigned char *mask, size_t n,

@@ -584,7 +584,7 @@ void lf_kernel_s_replay(const double *p, const double *t, const double *v, const
     size_t i0, j;
     if (!n)
         return;
-    force[0] = (s1 + s2) * u[0];
+    force[0] = s1 * u[0] + s2 * u[0];
     if (zout)
         zout[0] = 0.0;
     for (i0 = 1; i0 < n; i0 += LF_BLOCK) {
@@ -613,7 +613,7 @@ double lf_kernel_s_ssr(const double *p, const double *t, const double *v, const 
     size_t i0, j;
     if (!n)
         return 0.0;
-    r = f[0] - (s1 + s2) * u[0];
+    r = f[0] - (s1 * u[0] + s2 * u[0]);
     ssr = (!mask || mask[0]) ? r * r : 0.0;
     for (i0 = 1; i0 < n; i0 += LF_BLOCK) {
         size_t m = n - i0 < LF_BLOCK ? n - i0 : LF_BLOCK;
@@ -689,7 +689,7 @@ void lf_kernel_s_jacobian(const double *p, const double *t, const double *v, con
     size_t i0, j;
     if (!n)
         return;
-    force[0] = (s1 + s2) * u[0];
+    force[0] = s1 * u[0] + s2 * u[0];
     memset(dF, 0, np * sizeof *dF);
     dF[LF_P_SIGMA1] = u[0];
     dF[LF_P_SIGMA2] = u[0];
@@ -841,7 +841,7 @@ LF_CLONES void lf_kernel_s_ssr_lanes(const lf_lanes *L, const double *t, const d
     size_t i0, j;
     s_lane_par_load(L, &q);
     if (n && (!mask || mask[0])) {
-        lf_vd r = f[0] - (q.s1 + q.s2) * u[0];
+        lf_vd r = f[0] - (q.s1 * u[0] + q.s2 * u[0]);
         s = r * r;
     }
     for (i0 = 1; i0 < n; i0 += LF_SBLOCK) {
@@ -911,4 +911,30 @@ LF_CLONES void lf_kernel_s_vp_sums_lanes(const lf_lanes *L, const double *t, con
     for (l = 0; l < LF_LANES; l++)
         for (k = 0; k < 6; k++)
             sums[l * 6 + k] = out[k][l];
+}
+
+/* ---- a trajectory shared by many (σ1, σ2) (kernel.h) -------------------- */
+
+void lf_kernel_s_zw(const double *p, const double *t, const double *v, const double *u, size_t n,
+                    const lf_bt_opts *o, double *zo, double *wo)
+{
+    double E[LF_BLOCK + LF_VW], C[LF_BLOCK + LF_VW], K[LF_BLOCK + LF_VW];
+    double G[LF_BLOCK + LF_VW], IG[LF_BLOCK + LF_VW], FL[LF_BLOCK + LF_VW];
+    double z = 0.0;
+    size_t i0, j;
+    if (!n)
+        return;
+    zo[0] = 0.0;
+    wo[0] = u[0];
+    for (i0 = 1; i0 < n; i0 += LF_BLOCK) {
+        size_t m = n - i0 < LF_BLOCK ? n - i0 : LF_BLOCK;
+        const double *tb = t + i0 - 1, *vb = v + i0, *ub = u + i0 - 1;
+        prepare(p, tb, vb, ub, m, o->tol, E, C, K, G, IG, FL);
+        fix_flagged(p, tb, vb, ub, m, o, FL, E, C, NULL, NULL);
+        for (j = 0; j < m; j++) {
+            z = E[j] * z + C[j];
+            zo[i0 + j] = z;
+            wo[i0 + j] = u[i0 + j] - K[j] * z;
+        }
+    }
 }
