@@ -11,3 +11,28 @@ install(DIRECTORY ${PROJECT_SOURCE_DIR}/datasets/ DESTINATION ${CMAKE_INSTALL_DA
         FILES_MATCHING PATTERN "*.csv" PATTERN "*.json" PATTERN "*.md")
 install(DIRECTORY ${PROJECT_SOURCE_DIR}/fits/ DESTINATION ${CMAKE_INSTALL_DATADIR}/lugrefit/fits
         FILES_MATCHING PATTERN "*.json" PATTERN "*.md")
+
+# MPI: a module the program loads under mpirun (tools/mpi/lugrefit_mpi.h),
+# built when CMake finds MPI; without it the program still runs (rank 0
+# alone) and never maps libmpi.
+set(LUGREFIT_MPI AUTO CACHE STRING "Build the MPI module: AUTO (when MPI is found), ON, OFF")
+set_property(CACHE LUGREFIT_MPI PROPERTY STRINGS AUTO ON OFF)
+if(NOT LUGREFIT_MPI STREQUAL "OFF")
+  if(LUGREFIT_MPI STREQUAL "ON")
+    find_package(MPI REQUIRED COMPONENTS C)
+  else()
+    find_package(MPI QUIET COMPONENTS C)
+  endif()
+endif()
+if(MPI_C_FOUND)
+  add_library(lugrefit_mpi MODULE ${CMAKE_CURRENT_SOURCE_DIR}/mpi/lugrefit_mpi.c)
+  set_target_properties(lugrefit_mpi PROPERTIES PREFIX ""
+    LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
+  target_link_libraries(lugrefit_mpi PRIVATE MPI::MPI_C)
+  install(TARGETS lugrefit_mpi LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}/lugrefit)
+  find_program(LUGREFIT_MPIEXEC NAMES mpirun mpiexec HINTS ${MPIEXEC_EXECUTABLE})
+  message(STATUS "lugrefit: MPI module on (${MPI_C_LIBRARIES})")
+else()
+  message(STATUS "lugrefit: no MPI found: the MPI module is not built")
+endif()
+target_link_libraries(lugrefit_cli PRIVATE ${CMAKE_DL_LIBS})

@@ -107,6 +107,30 @@ lf_paramset *tool_params_read(const char *path, lf_error *err);
 lf_paramset *tool_params_for_model(const char *path, const char *model, int quiet,
                                    lf_error *err);
 
+/* Consumes every "--threads N" / "--threads=N" / "--threads auto" of argv
+ * (anywhere on the command line, for any command) and sets the library's
+ * threads (lugrefit/threads.h); returns LF_OK or LF_EUSAGE (message
+ * printed). */
+int tool_threads_init(int *argc, char **argv);
+
+/* MPI (tools/parallel.c).  Under mpirun (an Open MPI, PMI or PMIx
+ * environment with more than one rank) tool_mpi_init loads the MPI module
+ * (tools/mpi/lugrefit_mpi.h) and initialises MPI; ranks other than 0 then
+ * print nothing (their stdout and stderr go to /dev/null).  Returns LF_OK,
+ * an exit code, or -1 for a rank that should stop at once (no MPI module:
+ * rank 0 works alone).  tool_mpi() is NULL outside MPI; tool_rank() 0 and
+ * tool_ranks() 1 then. */
+struct lugrefit_mpi_ops;
+int tool_mpi_init(int *argc, char ***argv);
+const struct lugrefit_mpi_ops *tool_mpi(void);
+int tool_rank(void);
+int tool_ranks(void);
+void tool_mpi_finalize(void);
+void tool_mpi_abort(int code);
+/* 1 for the commands that split their work across MPI ranks (surface, fit
+ * --batch); the others run on rank 0 alone. */
+int tool_mpi_aware(const char *cmd, int argc, char **argv);
+
 /* Monotonic clock [s]. */
 double tool_now(void);
 

@@ -71,10 +71,22 @@ int main(int argc, char **argv)
     }
     for (i = 0; i < sizeof commands / sizeof *commands; i++)
         if (strcmp(argv[1], commands[i].name) == 0) {
-            int rc = tool_registry_init(&argc, argv);
+            int rc = tool_mpi_init(&argc, &argv);
+            if (rc < 0)
+                return 0; /* under mpirun without MPI: rank 0 works alone */
+            if (rc == LF_OK && tool_ranks() > 1 && !tool_mpi_aware(argv[1], argc, argv) &&
+                tool_rank() != 0) {
+                tool_mpi_finalize(); /* one process is enough for this command */
+                return 0;
+            }
+            if (rc == LF_OK)
+                rc = tool_threads_init(&argc, argv);
+            if (rc == LF_OK)
+                rc = tool_registry_init(&argc, argv);
             if (rc == LF_OK)
                 rc = commands[i].fn(argc - 1, argv + 1);
             tool_registry_free();
+            tool_mpi_finalize();
             return rc;
         }
     fprintf(stderr, "lugrefit: unknown command '%s' (run 'lugrefit --help' for the list)\n",
