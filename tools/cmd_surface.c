@@ -1,7 +1,8 @@
-/* lugrefit surface — the sum of squared residuals over a 1-D or 2-D grid of
- * parameter values (flags and printing only; the work is lib/fit/scan.c
- * and lib/report/). */
+/* lugrefit surface — the sum of squared residuals over a 1-D to 5-D grid of
+ * parameter values (flags, the checkpoint and the MPI split of the work;
+ * the work itself is lib/fit/scan.c and lib/report/). */
 #include <errno.h>
+#include <signal.h>
 #include <limits.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -12,18 +13,21 @@
 #include "lugrefit/params.h"
 #include "lugrefit/report.h"
 #include "lugrefit/scan.h"
+#include "mpi/lugrefit_mpi.h"
 
 static const char surface_usage[] =
     "usage: lugrefit surface DATA.csv --params P.json --vary NAME=LO:HI:N[:log]\n"
-    "                        [--vary NAME2=LO:HI:N[:log]] [-o OUT.csv] [--plot OUT.png]\n"
-    "                        [--json] [--width COLS] [--scale auto|log|linear] [data flags]\n";
+    "                        [--vary NAME2=LO:HI:N[:log] ... up to five] [-o OUT.csv]\n"
+    "                        [--plot OUT.png] [--json] [--width COLS] [--scale auto|log|linear]\n"
+    "                        [--threads N] [--checkpoint FILE] [--restart] [data flags]\n"
+    "       mpirun -np N lugrefit surface ...   (the grid split across the ranks)\n";
 
 static void surface_help(void)
 {
     printf("%s", surface_usage);
     printf(
         "\n"
-        "Maps how well the model fits the data as one or two parameters change.\n"
+        "Maps how well the model fits the data as one to five parameters change.\n"
         "For every point of a grid the model is replayed through the measured stroke\n"
         "and the sum of squared residuals is computed,\n"
         "    SSR = sum over samples of (measured force - model force)^2   [N^2],\n"
@@ -44,7 +48,13 @@ static void surface_help(void)
         "                        a grid axis: N points (2..10000) from LO to HI, SI units\n"
         "                        of the parameter (sigma0 N/m, sigma1 and sigma2 N.s/m, Fc\n"
         "                        and Fs N, vs m/s); ':log' spaces them evenly in log (LO > 0).\n"
-        "                        Give it once for a curve, twice for a map.\n"
+        "                        Give it once for a curve, twice for a map, up to five\n"
+        "                        times for the full scan (e.g. 20 points each: 3.2 million\n"
+        "                        grid points); from three axes on, the terminal and the\n"
+        "                        figure show projections: the map of every pair of axes\n"
+        "                        and the curve of every axis, each point the lowest SSR\n"
+        "                        over the axes it hides (a profile), and the table lists\n"
+        "                        every local minimum of the whole grid\n"
         "  -o, --output OUT.csv  the grid as CSV, one row per point\n"
         "                        (\"NAME [unit],NAME2 [unit],ssr [N^2]\")\n"
         "  --plot OUT.png        a figure: shaded contour map (2-D) or curve (1-D), minima marked\n"
@@ -55,6 +65,14 @@ static void surface_help(void)
         "                        i along the first --vary and j along the second (one value\n"
         "                        per row for a 1-D scan); minima are sorted best first\n"
         "  --width COLS          width of the terminal map (default 80)\n"
+        "  --threads N           threads for the grid (default: every core; OMP_NUM_THREADS);\n"
+        "                        the result is the same, bit for bit, with any number\n"
+        "  --checkpoint FILE     keep the grid points done so far in FILE, so that an\n"
+        "                        interrupted scan (Ctrl-C, a killed job) resumes where it\n"
+        "                        stopped when the same command is run again; with -o OUT.csv\n"
+        "                        the default is OUT.csv.partial.  Deleted once the outputs\n"
+        "                        are written.  A FILE that holds another scan is refused\n"
+        "  --restart             start afresh over an existing checkpoint\n"
         "  --scale auto|log|linear\n"
         "                        shading of SSR in the map and the figure; auto uses log10\n"
         "                        when SSR spans more than 2 decades\n"
@@ -78,6 +96,12 @@ static void surface_help(void)
         "  lugrefit surface datasets/friction-13kip.csv --params fit.json \\\n"
         "      --vary sigma2=0:2e5:81 --json > sigma2.json\n"
         "\n"
+        "Speed: every grid point's SSR is exactly what 'lugrefit replay' gives for that\n"
+        "parameter set.  Parameter sets are replayed eight at a time in SIMD lanes, on\n"
+        "every thread; the sets that differ only in sigma1 and sigma2 (the bristle state\n"
+        "does not depend on them) share one replay.  Under mpirun each rank takes a share\n"
+        "of the grid and rank 0 gathers it; the output is that of one process.\n"
+        "\n"
         "Exit codes: 0 ok; 64 usage error (e.g. a bad --vary); 65 bad data or parameters;\n"
         "66 DATA.csv or P.json missing or unreadable; 70 internal failure;\n"
         "73 an output file cannot be created (nothing half-written is left behind).\n",
@@ -96,13 +120,115 @@ static int parse_width(const char *s, int *w)
     return 0;
 }
 
+/* Ctrl-C / SIGTERM: finish the chunk at hand, keep the checkpoint, stop. */
+static volatile sig_atomic_t surface_stop;
+static void on_signal(int sig) { surface_stop = sig; }
+
+/* Rank 0's status after each round, sent to every rank: go on (0), stop
+ * with an error (the exit code), or stop on a signal (-signal). */
+static int round_status(int st)
+{
+    const lugrefit_mpi_ops *mpi = tool_mpi();
+    if (mpi && mpi->bcast(&st, sizeof st) != 0)
+        return LF_EINTERNAL;
+    return st;
+}
+
+/* Evaluates positions [start, ncell) of the grid in rounds: every rank one
+ * chunk a round, rank 0 storing them in order (and appending them to the
+ * checkpoint).  Returns LF_OK, an exit code, or -signal when interrupted. */
+static int surface_evaluate(lf_scan_result *res, const lf_history *h, size_t start,
+                            lf_scan_checkpoint *ck, tool_progress *prog, lf_error *err)
+{
+    const lugrefit_mpi_ops *mpi = tool_mpi();
+    const int rank = tool_rank(), nr = tool_ranks();
+    lf_scan_options so;
+    size_t chunk, pos = start;
+    double *buf = NULL, *all = NULL;
+    int rc = LF_OK;
+    lf_scan_default_options(&so);
+    chunk = lf_scan_chunk(res, &so);
+    /* one slot of status + chunk values per rank */
+    buf = malloc((chunk + 1) * sizeof *buf);
+    if (rank == 0)
+        all = malloc((size_t)nr * (chunk + 1) * sizeof *all);
+    if (!buf || (rank == 0 && !all)) {
+        free(buf);
+        free(all);
+        return lf_error_set(err, LF_EINTERNAL, "out of memory");
+    }
+    tool_progress_cb(prog, pos, res->ncell);
+    while (pos < res->ncell) {
+        /* this round: chunk (pos + r·chunk) for rank r */
+        size_t mine = pos + (size_t)rank * chunk, cnt = 0;
+        int st = LF_OK;
+        if (mine < res->ncell) {
+            cnt = res->ncell - mine < chunk ? res->ncell - mine : chunk;
+            st = lf_scan_evaluate_range(res, h, mine, cnt, &so, buf + 1, err);
+        }
+        buf[0] = (double)st;
+        if (mpi) {
+            size_t counts[1024];
+            size_t *cp = nr <= 1024 ? counts : malloc((size_t)nr * sizeof *cp);
+            if (!cp || mpi->gather_bytes(buf, (cnt + 1) * sizeof *buf, all, cp) != 0) {
+                if (cp != counts)
+                    free(cp);
+                rc = lf_error_set(err, LF_EINTERNAL, "MPI: gathering the grid failed");
+                tool_mpi_abort(rc);
+                break;
+            }
+            if (rank == 0) {
+                /* unpack: rank r's status then its values, in rank order */
+                size_t off = 0;
+                int r;
+                for (r = 0; r < nr && rc == LF_OK; r++) {
+                    size_t nval = cp[r] / sizeof(double);
+                    size_t first = pos + (size_t)r * chunk;
+                    int rst = (int)all[off];
+                    if (rst != LF_OK)
+                        rc = lf_error_set(err, rst, "rank %d could not evaluate its share of "
+                                                    "the grid",
+                                          r);
+                    else if (nval > 1) {
+                        lf_scan_result_store(res, first, nval - 1, all + off + 1);
+                        if (ck && lf_scan_checkpoint_append(ck, all + off + 1, nval - 1, err) !=
+                                      LF_OK)
+                            rc = err->status;
+                    }
+                    off += nval;
+                }
+            }
+            if (cp != counts)
+                free(cp);
+        } else if (st != LF_OK) {
+            rc = st;
+        } else {
+            lf_scan_result_store(res, mine, cnt, buf + 1);
+            if (ck && (rc = lf_scan_checkpoint_append(ck, buf + 1, cnt, err)) != LF_OK)
+                rc = err->status;
+        }
+        pos += (size_t)nr * chunk;
+        if (pos > res->ncell)
+            pos = res->ncell;
+        if (rank == 0)
+            tool_progress_cb(prog, pos, res->ncell);
+        rc = round_status(rc != LF_OK ? rc : (surface_stop ? -(int)surface_stop : LF_OK));
+        if (rc != LF_OK)
+            break;
+    }
+    free(buf);
+    free(all);
+    return rc;
+}
+
 int cmd_surface(int argc, char **argv)
 {
     const char *data = NULL, *params = NULL, *out_csv = NULL, *out_png = NULL, *model = NULL;
-    const char *vary[LF_SCAN_MAX_AXES + 1] = {NULL, NULL, NULL};
-    const char *width_s = NULL, *scale_s = NULL;
-    size_t nvary = 0, k;
-    int json = 0, width = 80, i, r, rc = LF_OK;
+    const char *vary[LF_SCAN_MAX_AXES + 1] = {NULL};
+    const char *width_s = NULL, *scale_s = NULL, *ck_path = NULL;
+    char *ck_default = NULL;
+    size_t nvary = 0, k, q, done = 0;
+    int json = 0, width = 80, i, r, rc = LF_OK, restart = 0;
     lf_report_scale scale = LF_REPORT_SCALE_AUTO;
     tool_data_flags df;
     lf_error err;
@@ -111,8 +237,10 @@ int cmd_surface(int argc, char **argv)
     lf_scan_result *res = NULL;
     lf_scan_axis axes[LF_SCAN_MAX_AXES];
     lf_atomic *csv = NULL;
-    lf_scan_options so;
+    lf_scan_checkpoint *ck = NULL;
     tool_progress prog;
+    double t0;
+    void (*old_int)(int) = SIG_DFL, (*old_term)(int) = SIG_DFL;
 
     memset(&df, 0, sizeof df);
     lf_error_clear(&err);
@@ -128,7 +256,8 @@ int cmd_surface(int argc, char **argv)
             continue;
         }
         if ((r = tool_flag_value(argc, argv, &i, "--params", &params)) != 0 ||
-            (r = tool_flag_value(argc, argv, &i, "--model", &model)) != 0) {
+            (r = tool_flag_value(argc, argv, &i, "--model", &model)) != 0 ||
+            (r = tool_flag_value(argc, argv, &i, "--checkpoint", &ck_path)) != 0) {
             if (r < 0)
                 return LF_EUSAGE;
             continue;
@@ -137,8 +266,9 @@ int cmd_surface(int argc, char **argv)
             if (r < 0)
                 return LF_EUSAGE;
             if (nvary == LF_SCAN_MAX_AXES)
-                return tool_usage_error("surface", "--vary is given more than twice: a surface "
-                                                   "has one or two axes");
+                return tool_usage_error("surface", "--vary is given more than %d times: a "
+                                                   "surface has one to %d axes",
+                                        LF_SCAN_MAX_AXES, LF_SCAN_MAX_AXES);
             vary[nvary++] = v;
             continue;
         }
@@ -165,6 +295,10 @@ int cmd_surface(int argc, char **argv)
         }
         if (tool_flag(argv, i, "--json")) {
             json = 1;
+            continue;
+        }
+        if (tool_flag(argv, i, "--restart")) {
+            restart = 1;
             continue;
         }
         if (argv[i][0] == '-' && argv[i][1] != '\0')
@@ -198,53 +332,127 @@ int cmd_surface(int argc, char **argv)
             rc = tool_usage_error("surface", "%s", err.msg);
             goto done;
         }
+        for (q = 0; q < k; q++)
+            if (strcmp(axes[k].name, axes[q].name) == 0) {
+                rc = tool_usage_error("surface", "--vary names %s twice; the axes must be "
+                                                 "different parameters",
+                                      axes[k].name);
+                goto done;
+            }
     }
-    if (nvary == 2 && strcmp(axes[0].name, axes[1].name) == 0) {
-        rc = tool_usage_error("surface", "--vary names %s twice; the two axes must be "
-                                         "different parameters",
-                              axes[0].name);
+    if (!(res = lf_scan_result_alloc(ps->model, ps->value, axes, nvary, &err))) {
+        rc = err.status == LF_EUSAGE ? tool_usage_error("surface", "%s", err.msg)
+                                     : tool_fail(&err);
         goto done;
     }
 
-    /* Fail on an output that cannot be created before the work starts. */
-    if (out_csv) {
-        csv = lf_atomic_open(out_csv, &err);
-        if (!csv) {
-            rc = tool_fail(&err);
-            goto done;
-        }
-    }
-    if (out_png) {
-        lf_atomic *probe = lf_atomic_open(out_png, &err);
-        if (!probe) {
-            rc = tool_fail(&err);
-            goto done;
-        }
-        lf_atomic_abort(probe);
+    /* Fail on an output that cannot be created before the work starts (and
+     * create nothing yet: an interrupted scan leaves only its checkpoint). */
+    if (tool_rank() == 0) {
+        const char *outs[2];
+        outs[0] = out_csv;
+        outs[1] = out_png;
+        for (k = 0; k < 2; k++)
+            if (outs[k]) {
+                lf_atomic *probe = lf_atomic_open(outs[k], &err);
+                if (!probe) {
+                    rc = tool_fail(&err);
+                    goto done;
+                }
+                lf_atomic_abort(probe);
+            }
     }
 
     if ((rc = tool_load_history(data, &df, 1, &h, &err)) != LF_OK) {
         rc = tool_fail(&err);
         goto done;
     }
-
-    lf_scan_default_options(&so);
-    tool_progress_init(&prog, "surface");
-    if (df.quiet)
-        prog.enabled = 0; /* --quiet: nothing on stderr but errors */
-    so.progress = tool_progress_cb;
-    so.progress_ctx = &prog;
-    rc = lf_scan_run(ps->model, ps->value, h, axes, nvary, &so, &res, &err);
-    tool_progress_end(&prog);
-    if (rc != LF_OK) {
+    if (h->n < 2) {
+        lf_error_set(&err, LF_EDATA, "%s: fewer than 2 samples", data);
         rc = tool_fail(&err);
         goto done;
     }
-    if (!df.quiet)
-        fprintf(stderr, "lugrefit: %zu grid points over %zu samples in %.2f s\n",
-                res->n0 * res->n1, res->n_samples, res->seconds);
 
-    if (csv) {
+    /* the checkpoint: rank 0 keeps it, and tells the others where to start */
+    if (!ck_path && out_csv) {
+        ck_default = malloc(strlen(out_csv) + 9);
+        if (ck_default) {
+            sprintf(ck_default, "%s.partial", out_csv);
+            ck_path = ck_default;
+        }
+    }
+    if (ck_path && tool_rank() == 0) {
+        ck = lf_scan_checkpoint_open(ck_path, res, h, restart, &done, &err);
+        if (!ck) {
+            rc = err.status == LF_EUSAGE ? tool_usage_error("surface", "%s", err.msg)
+                                         : tool_fail(&err);
+            done = (size_t)-1; /* tells the other ranks to stop */
+        } else if (done && !df.quiet) {
+            fprintf(stderr, "lugrefit: resuming from %s: %zu of %zu grid points already done\n",
+                    ck_path, done, res->ncell);
+        }
+    }
+    if (tool_mpi() && tool_mpi()->bcast(&done, sizeof done) != 0) {
+        lf_error_set(&err, LF_EINTERNAL, "MPI: broadcast failed");
+        rc = tool_fail(&err);
+        goto done;
+    }
+    if (done == (size_t)-1) {
+        if (rc == LF_OK)
+            rc = LF_EUSAGE;
+        goto done;
+    }
+
+    tool_progress_init(&prog, "surface");
+    if (df.quiet || tool_rank() != 0)
+        prog.enabled = 0; /* --quiet: nothing on stderr but errors */
+    surface_stop = 0;
+    old_int = signal(SIGINT, on_signal);
+    old_term = signal(SIGTERM, on_signal);
+    t0 = tool_now();
+    rc = surface_evaluate(res, h, done, ck, &prog, &err);
+    signal(SIGINT, old_int);
+    signal(SIGTERM, old_term);
+    tool_progress_end(&prog);
+    if (rc < 0) {
+        /* interrupted: what is done stays in the checkpoint */
+        if (tool_rank() == 0) {
+            if (ck)
+                fprintf(stderr, "lugrefit: interrupted; the grid points done so far are kept "
+                                "in %s: run the same command again to resume\n",
+                        ck_path);
+            else
+                fprintf(stderr, "lugrefit: interrupted (give --checkpoint FILE, or -o, to be "
+                                "able to resume a scan)\n");
+        }
+        lf_scan_checkpoint_close(ck, 0);
+        ck = NULL;
+        rc = 128 - rc; /* 128 + the signal, as a shell reports it */
+        goto done;
+    }
+    if (rc != LF_OK) {
+        if (tool_rank() == 0)
+            tool_fail(&err);
+        goto done;
+    }
+    if (tool_rank() != 0)
+        goto done; /* rank 0 has the grid and writes everything */
+    if ((rc = lf_scan_finish(res, h, &err)) != LF_OK) {
+        rc = tool_fail(&err);
+        goto done;
+    }
+    res->seconds = tool_now() - t0;
+    if (!df.quiet)
+        fprintf(stderr, "lugrefit: %zu grid points over %zu samples in %.2f s%s\n", res->ncell,
+                res->n_samples, res->seconds,
+                done ? " (this run; the rest came from the checkpoint)" : "");
+
+    if (out_csv) {
+        csv = lf_atomic_open(out_csv, &err);
+        if (!csv) {
+            rc = tool_fail(&err);
+            goto done;
+        }
         if ((rc = lf_report_surface_csv(lf_atomic_stream(csv), res, &err)) != LF_OK) {
             lf_atomic_abort(csv);
             csv = NULL;
@@ -279,17 +487,23 @@ int cmd_surface(int argc, char **argv)
         rc = lf_report_surface_text(stdout, res, width, scale, &err);
         if (rc == LF_OK) {
             putchar('\n');
-            rc = lf_report_minima_table(stdout, res, 0, &err);
+            rc = lf_report_minima_table(stdout, res, res->ndim > 2 ? 20 : 0, &err);
         }
     }
     if (rc != LF_OK) {
         lf_error_prefix(&err, "stdout");
         rc = tool_fail(&err);
+    } else {
+        /* every output is written: the checkpoint has done its job */
+        lf_scan_checkpoint_close(ck, 1);
+        ck = NULL;
     }
 done:
+    lf_scan_checkpoint_close(ck, 0);
     lf_atomic_abort(csv);
     lf_scan_result_free(res);
     lf_history_free(h);
     lf_paramset_free(ps);
+    free(ck_default);
     return rc;
 }

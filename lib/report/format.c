@@ -108,10 +108,21 @@ void rp_num_exact(char *buf, size_t size, double v)
         snprintf(buf, size, v > 0 ? "inf" : "-inf");
         return;
     }
-    for (prec = 6; prec <= 17; prec++) {
-        snprintf(buf, size, "%.*g", prec, v);
-        if (strtod(buf, NULL) == v)
-            return;
+    /* the fewest digits from 6 to 17 that read back as v: round trips are
+     * monotone in the digits (more correctly rounded digits are closer), so
+     * bisect (four or five tries rather than up to twelve: the CSV of a
+     * million-point grid is written in seconds) */
+    {
+        int lo = 6, hi = 17;
+        while (lo < hi) {
+            prec = (lo + hi) / 2;
+            snprintf(buf, size, "%.*g", prec, v);
+            if (strtod(buf, NULL) == v)
+                hi = prec;
+            else
+                lo = prec + 1;
+        }
+        snprintf(buf, size, "%.*g", lo, v);
     }
 }
 
@@ -153,8 +164,11 @@ int rp_stream_check(FILE *fp, lf_error *err)
 
 int rp_result_check(const lf_scan_result *r, const char *fn, lf_error *err)
 {
-    if (!r || !r->model || !r->ssr || !r->values[0] || r->ndim < 1 || r->ndim > 2 ||
-        (r->ndim == 2 && !r->values[1]))
+    size_t k;
+    if (!r || !r->model || !r->ssr || r->ndim < 1 || r->ndim > LF_SCAN_MAX_AXES)
         return lf_error_set(err, LF_EINTERNAL, "%s: NULL or incomplete scan result", fn);
+    for (k = 0; k < r->ndim; k++)
+        if (!r->values[k])
+            return lf_error_set(err, LF_EINTERNAL, "%s: NULL or incomplete scan result", fn);
     return LF_OK;
 }

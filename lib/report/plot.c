@@ -45,7 +45,8 @@ typedef struct plot_ctx {
 } plot_ctx;
 
 /* Label function data: mode 0 plain "%g"-style numbers; mode 1 the value
- * is log10 of the number shown (the colour bar of a log map).  maxlen_y
+ * is log10 of the number shown (the colour bar of a log map); mode 2
+ * compact numbers ("2e5", the small panels of a corner plot).  maxlen_y
  * records the longest y tick label drawn (in characters) so that the
  * y-axis name can be placed clear of it. */
 typedef struct label_data {
@@ -70,6 +71,22 @@ static void label_fn(PLINT axis, PLFLT value, PLCHAR_NC_VECTOR label, PLINT leng
         else {
             double ex = floor(value), m = pow(10.0, value - ex);
             snprintf(buf, sizeof buf, "%.2g·10#u%.0f#d", m, ex);
+        }
+    } else if (ld && ld->mode == 2) {
+        char *e;
+        if (fabs(value) < 1e-300)
+            snprintf(buf, sizeof buf, "0");
+        else
+            snprintf(buf, sizeof buf, "%.3g", value);
+        if ((e = strchr(buf, 'e')) != NULL) { /* 2e+05 -> 2e5, 1e-03 -> 1e-3 */
+            char *d = e + 1, *src = e + 1;
+            if (*src == '+')
+                src++;
+            else if (*src == '-')
+                *d++ = *src++;
+            while (*src == '0' && src[1])
+                src++;
+            memmove(d, src, strlen(src) + 1);
         }
     } else {
         if (fabs(value) < 1e-300)
@@ -408,27 +425,26 @@ static size_t node_index(size_t p, size_t m, size_t n)
     return m > 1 ? p * (n - 1) / (m - 1) : 0;
 }
 
-static int plot_surface_2d(const lf_scan_result *r, const rp_scale *s, const char *title,
-                           lf_error *err)
+/* The shaded map of 2-D result r in the current viewport, on scale s: the
+ * window set to its axes (log10 for log axes), nshade + 1 shade edges into
+ * edges[], contour lines when contours != 0. */
+static int shade_grid(const lf_scan_result *r, const rp_scale *s, PLINT nshade, PLFLT *edges,
+                      int contours, lf_error *err)
 {
     size_t i, j, n0 = r->n0, n1 = r->n1, k;
     size_t m0 = map_nodes(n0), m1 = map_nodes(n1);
     size_t h0 = n0 / m0 / 2, h1 = n1 / m1 / 2; /* half-width of a node's block */
-    PLFLT **z = NULL, *xg = NULL, *yg = NULL, *edges = NULL, *clev = NULL;
+    PLFLT **z = NULL, *xg = NULL, *yg = NULL, *clev = NULL;
     PLcGrid cg;
     int xl = r->axis[0].log, yl = r->axis[1].log, rc = LF_OK;
     double zlo = s->a, zhi = s->b, top;
-    const PLINT nshade = 40;
     PLINT ncont = 0;
-    char xlab[96], ylab[96];
-    label_data plain = {0, 0}, pow10 = {1, 0};
 
     z = calloc(m0, sizeof *z);
     xg = malloc(m0 * sizeof *xg);
     yg = malloc(m1 * sizeof *yg);
-    edges = malloc((size_t)(nshade + 1) * sizeof *edges);
     clev = malloc(16 * sizeof *clev);
-    if (!z || !xg || !yg || !edges || !clev)
+    if (!z || !xg || !yg || !clev)
         goto oom;
     if (zhi <= zlo) {
         zlo -= 0.5;
@@ -479,23 +495,69 @@ static int plot_surface_2d(const lf_scan_result *r, const rp_scale *s, const cha
     cg.zg = NULL;
     cg.nx = (PLINT)m0;
     cg.ny = (PLINT)m1;
-
-    rp_axis_label(r, 0, xlab, sizeof xlab);
-    rp_axis_label(r, 1, ylab, sizeof ylab);
-
-    plslabelfunc(label_fn, &plain);
-    plvpor(0.13, 0.80, 0.11, 0.85);
     plwind(xg[0], xg[m0 - 1], yg[0], yg[m1 - 1]);
     plpsty(0);
     plshades((PLFLT_MATRIX)z, (PLINT)m0, (PLINT)m1, NULL, xg[0], xg[m0 - 1], yg[0], yg[m1 - 1],
              edges, nshade + 1, 0.0, 0, 0.0, plfill, 1, pltr1, &cg);
-    if (ncont > 0 && m0 >= 3 && m1 >= 3) {
+    if (contours && ncont > 0 && m0 >= 3 && m1 >= 3) {
         plcol0(C_CONT);
         plwidth(0.9);
         plcont((PLFLT_MATRIX)z, (PLINT)m0, (PLINT)m1, 1, (PLINT)m0, 1, (PLINT)m1, clev, ncont,
                pltr1, &cg);
         plwidth(1.0);
     }
+    goto done;
+oom:
+    rc = lf_error_set(err, LF_EINTERNAL, "out of memory while drawing");
+done:
+    if (z)
+        for (i = 0; i < m0; i++)
+            free(z[i]);
+    free(z);
+    free(xg);
+    free(yg);
+    free(clev);
+    return rc;
+}
+
+/* The colour bar of a shaded map at the right of the current viewport. */
+static void colour_bar(const rp_scale *s, PLINT nshade, const PLFLT *edges, double x, double y,
+                       double w, double h, label_data *plain, label_data *pow10)
+{
+    PLFLT cbw, cbh;
+    PLINT n_values[1];
+    const PLFLT *vals[1];
+    PLINT label_opts[1] = {PL_COLORBAR_LABEL_RIGHT};
+    const char *labels[1];
+    const char *axis_opts[1] = {"bcvtmo"};
+    PLFLT ticks[1] = {0.0};
+    PLINT sub_ticks[1] = {0};
+    n_values[0] = nshade + 1;
+    vals[0] = edges;
+    labels[0] = s->log ? "SSR [N²] (log scale)" : "SSR [N²]";
+    plslabelfunc(label_fn, s->log ? pow10 : plain);
+    plcol0(C_FG);
+    plcolorbar(&cbw, &cbh, PL_COLORBAR_SHADE, 0, x, y, w, h, 0, C_FG, 0, 0.0, 0.0, 0, 0.0, 1,
+               label_opts, labels, 1, axis_opts, ticks, sub_ticks, n_values, vals);
+    plslabelfunc(label_fn, plain);
+}
+
+static int plot_surface_2d(const lf_scan_result *r, const rp_scale *s, const char *title,
+                           lf_error *err)
+{
+    size_t n0 = r->n0, n1 = r->n1, k;
+    PLFLT edges[41];
+    int xl = r->axis[0].log, yl = r->axis[1].log, rc;
+    const PLINT nshade = 40;
+    char xlab[96], ylab[96];
+    label_data plain = {0, 0}, pow10 = {1, 0};
+
+    rp_axis_label(r, 0, xlab, sizeof xlab);
+    rp_axis_label(r, 1, ylab, sizeof ylab);
+    plslabelfunc(label_fn, &plain);
+    plvpor(0.13, 0.80, 0.11, 0.85);
+    if ((rc = shade_grid(r, s, nshade, edges, 1, err)) != LF_OK)
+        return rc;
     panel_axes(&plain, xl, r->values[0][0], r->values[0][n0 - 1], yl, r->values[1][0],
                r->values[1][n1 - 1], 0, 1);
     text_labels(&plain, xlab, ylab, NULL);
@@ -509,36 +571,160 @@ static int plot_surface_2d(const lf_scan_result *r, const rp_scale *s, const cha
         const lf_scan_minimum *m = &r->minima[k];
         minimum_marker(tx(xl, r->values[0][m->i]), tx(yl, r->values[1][m->j]), k + 1);
     }
-    /* colour bar */
-    {
-        PLFLT cbw, cbh;
-        PLINT n_values[1] = {nshade + 1};
-        const PLFLT *vals[1] = {edges};
-        PLINT label_opts[1] = {PL_COLORBAR_LABEL_RIGHT};
-        const char *labels[1] = {s->log ? "SSR [N²] (log scale)" : "SSR [N²]"};
-        const char *axis_opts[1] = {"bcvtmo"};
-        PLFLT ticks[1] = {0.0};
-        PLINT sub_ticks[1] = {0};
-        plslabelfunc(label_fn, s->log ? &pow10 : &plain);
-        plcol0(C_FG);
-        plcolorbar(&cbw, &cbh, PL_COLORBAR_SHADE, 0, 0.025, 0.0,
-                   0.035, 0.78, 0, C_FG, 0, 0.0, 0.0, 0, 0.0, 1, label_opts, labels, 1,
-                   axis_opts, ticks, sub_ticks, n_values, vals);
-        plslabelfunc(label_fn, &plain);
+    colour_bar(s, nshade, edges, 0.025, 0.0, 0.035, 0.78, &plain, &pow10);
+    return LF_OK;
+}
+
+/* A tick step of about 2/5 of [lo, hi] on 1-2-5 values. */
+static double nice_step(double lo, double hi)
+{
+    double span = fabs(hi - lo) / 2.5, e, f;
+    if (!(span > 0.0))
+        return 0.0;
+    e = pow(10.0, floor(log10(span)));
+    f = span / e;
+    return (f < 1.5 ? 1.0 : (f < 3.5 ? 2.0 : (f < 7.5 ? 5.0 : 10.0))) * e;
+}
+
+/* One axis of a corner-plot panel: linear axes with about three round
+ * ticks in plain numbers, log axes with decade labels; numbers only where
+ * asked (the outer row and column). */
+static void corner_axis(int is_x, int logax, double lo, double hi, int numbers,
+                        label_data *plain, label_data *pow10)
+{
+    char opt[16];
+    snprintf(opt, sizeof opt, "bcst%s%s%s", numbers ? "n" : "", logax ? "l" : "",
+             is_x ? "" : "v");
+    if (numbers)
+        strcat(opt, "o");
+    plslabelfunc(label_fn, logax ? pow10 : plain);
+    if (is_x)
+        plbox(opt, logax ? 1.0 : nice_step(lo, hi), 0, "", 0.0, 0);
+    else
+        plbox("", 0.0, 0, opt, logax ? 1.0 : nice_step(lo, hi), 0);
+    plslabelfunc(label_fn, plain);
+}
+
+/* A corner plot of a scan of three axes or more: panel (row i, column j),
+ * j <= i, of a D × D lattice; below the diagonal the projection onto axes
+ * j (across) and i (up), on it the profile along axis i; one shading scale
+ * s for all (the grid's own, which every projection lies within); the
+ * grid's best minimum marked in every panel. */
+static int plot_surface_corner(const lf_scan_result *r, const rp_scale *s, const char *title,
+                               lf_error *err)
+{
+    const double L = 0.09, R = 0.86, B = 0.08, T = 0.89, gap = 0.018;
+    const size_t D = r->ndim;
+    const double pw = (R - L) / (double)D, ph = (T - B) / (double)D;
+    const PLINT nshade = 30;
+    PLFLT edges[31];
+    label_data plain = {0, 0}, pow10 = {1, 0}, compact = {2, 0};
+    const lf_scan_minimum *best = r->n_minima ? &r->minima[0] : NULL;
+    size_t i, j, k;
+    int rc = LF_OK;
+    double ylo = s->a, yhi = s->b;
+    if (yhi <= ylo) {
+        ylo -= 0.5;
+        yhi += 0.5;
     }
-    goto done;
-oom:
-    rc = lf_error_set(err, LF_EINTERNAL, "out of memory while drawing");
-done:
-    if (z)
-        for (i = 0; i < m0; i++)
-            free(z[i]);
-    free(z);
-    free(xg);
-    free(yg);
-    free(edges);
-    free(clev);
-    return rc;
+    plschr(0.0, 0.62);
+    for (i = 0; i < D && rc == LF_OK; i++)
+        for (j = 0; j <= i && rc == LF_OK; j++) {
+            const double x0 = L + (double)j * pw, y0 = T - (double)(i + 1) * ph;
+            lf_scan_result *p = lf_scan_project(r, j, i == j ? -1 : (int)i, err);
+            char lab[96];
+            if (!p)
+                return err && err->status ? err->status : LF_EINTERNAL;
+            plvpor(x0 + gap, x0 + pw - gap, y0 + gap, y0 + ph - gap);
+            if (i == j) {
+                /* the profile along axis i, SSR up */
+                size_t n = p->n0;
+                PLFLT *x = malloc(n * sizeof *x), *y = malloc(n * sizeof *y);
+                if (!x || !y) {
+                    free(x);
+                    free(y);
+                    lf_scan_result_free(p);
+                    return lf_error_set(err, LF_EINTERNAL, "out of memory while drawing");
+                }
+                for (k = 0; k < n; k++) {
+                    x[k] = tx(p->axis[0].log, p->values[0][k]);
+                    y[k] = isnan(p->ssr[k]) ? yhi : rp_scale_t(s, p->ssr[k]);
+                }
+                plwind(x[0], x[n - 1], ylo - 0.05 * (yhi - ylo), yhi + 0.05 * (yhi - ylo));
+                plcol0(C_FG);
+                corner_axis(1, p->axis[0].log, x[0], x[n - 1], i + 1 == D, &compact, &pow10);
+                plbox("", 0.0, 0, "bc", 0.0, 0);
+                plcol0(C_MEAS);
+                plwidth(1.6);
+                plline((PLINT)n, x, y);
+                plwidth(1.0);
+                if (best) {
+                    PLFLT bx = tx(p->axis[0].log, r->values[i][best->idx[i]]),
+                          by = rp_scale_t(s, best->ssr);
+                    plcol0(C_BEST);
+                    plstring(1, &bx, &by, "★");
+                }
+                plcol0(C_FG);
+                plmtex("t", 0.6, 0.5, 0.5, p->axis[0].name);
+                free(x);
+                free(y);
+            } else {
+                rc = shade_grid(p, s, nshade, edges, 0, err);
+                if (rc == LF_OK) {
+                    plcol0(C_FG);
+                    corner_axis(1, p->axis[0].log, tx(p->axis[0].log, p->values[0][0]),
+                                tx(p->axis[0].log, p->values[0][p->n0 - 1]), i + 1 == D,
+                                &compact, &pow10);
+                    corner_axis(0, p->axis[1].log, tx(p->axis[1].log, p->values[1][0]),
+                                tx(p->axis[1].log, p->values[1][p->n1 - 1]), j == 0,
+                                &compact, &pow10);
+                    if (best) {
+                        PLFLT bx = tx(p->axis[0].log, r->values[j][best->idx[j]]),
+                              by = tx(p->axis[1].log, r->values[i][best->idx[i]]);
+                        plcol0(C_WHITE);
+                        plstring(1, &bx, &by, "★");
+                    }
+                }
+            }
+            if (rc == LF_OK && i + 1 == D) {
+                rp_axis_label(p, 0, lab, sizeof lab);
+                plcol0(C_FG);
+                plmtex("b", 2.6, 0.5, 0.5, lab);
+            }
+            if (rc == LF_OK && j == 0 && i > 0) {
+                rp_axis_label(p, 1, lab, sizeof lab);
+                plcol0(C_FG);
+                plmtex("l", 4.2, 0.5, 0.5, lab);
+            }
+            lf_scan_result_free(p);
+        }
+    plschr(0.0, 1.0);
+    if (rc != LF_OK)
+        return rc;
+    /* the title over the page, the colour bar in the empty upper right */
+    plvpor(0.02, 0.98, B, T);
+    plwind(0.0, 1.0, 0.0, 1.0);
+    {
+        char sub[512], lead[160];
+        size_t used = 0;
+        lead[0] = '\0';
+        for (k = 0; k < D; k++) {
+            int q = snprintf(lead + used, sizeof lead - used, "%s%s", k ? ", " : "",
+                             r->axis[k].name);
+            if (q < 0 || (size_t)q >= sizeof lead - used)
+                break;
+            used += (size_t)q;
+        }
+        snprintf(sub, sizeof sub,
+                 "each panel: the lowest SSR over the hidden axes · %s, %zu samples · %zu "
+                 "local minima, best ★",
+                 r->model->name, r->n_samples, r->n_minima);
+        titles(title, sub);
+    }
+    plvpor(R - 0.5 * pw, R, T - 1.6 * ph, T - 0.1 * ph);
+    plwind(0.0, 1.0, 0.0, 1.0);
+    colour_bar(s, nshade, edges, 0.0, 0.0, 0.3, 0.9, &plain, &pow10);
+    return LF_OK;
 }
 
 static int plot_surface_1d(const lf_scan_result *r, const rp_scale *s, const char *title,
@@ -634,16 +820,21 @@ int lf_plot_surface(const char *path, const lf_scan_result *r, const lf_plot_opt
         o = *opt;
     else
         lf_plot_default_options(&o);
-    rp_scale_choose(r->ssr, r->n0 * r->n1, o.scale, &s);
+    rp_scale_choose(r->ssr, r->ncell ? r->ncell : r->n0 * r->n1, o.scale, &s);
     if (!s.valid)
         return lf_error_set(err, LF_EUSAGE, "%s: nothing to plot: no grid point has a finite SSR",
                             path ? path : "(null)");
     if (o.width <= 0)
         o.width = 1000;
     if (o.height <= 0)
-        o.height = r->ndim == 2 ? 760 : 640;
+        o.height = r->ndim > 2 ? 1000 : (r->ndim == 2 ? 760 : 640);
+    if (r->ndim > 2 && o.width == 1000 && !(opt && opt->width > 0))
+        o.width = 1100;
     if (o.title)
         snprintf(title, sizeof title, "%s", o.title);
+    else if (r->ndim > 2)
+        snprintf(title, sizeof title, "Sum of squared residuals over %zu parameters: profiles",
+                 r->ndim);
     else if (r->ndim == 2)
         snprintf(title, sizeof title, "Sum of squared residuals over %s and %s", r->axis[0].name,
                  r->axis[1].name);
@@ -651,7 +842,9 @@ int lf_plot_surface(const char *path, const lf_scan_result *r, const lf_plot_opt
         snprintf(title, sizeof title, "Sum of squared residuals against %s", r->axis[0].name);
     if ((rc = plot_begin(&pc, path, o.width, o.height, err)) != LF_OK)
         return rc;
-    if (r->ndim == 2)
+    if (r->ndim > 2)
+        rc = plot_surface_corner(r, &s, title, err);
+    else if (r->ndim == 2)
         rc = plot_surface_2d(r, &s, title, err);
     else
         rc = plot_surface_1d(r, &s, title, err);

@@ -2,39 +2,53 @@
 #include "report/priv.h"
 
 #include <math.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include "lugrefit/atomic.h"
 
 int lf_report_surface_csv(FILE *fp, const lf_scan_result *r, lf_error *err)
 {
-    size_t i, j;
-    char a[32], b[32], s[32], l0[96], l1[96];
-    int rc;
+    size_t d, c, idx[LF_SCAN_MAX_AXES];
+    char *axs[LF_SCAN_MAX_AXES] = {NULL}, s[32], lab[96];
+    int rc = LF_OK;
     if (!fp)
         return lf_error_set(err, LF_EINTERNAL, "lf_report_surface_csv: NULL stream");
     if ((rc = rp_result_check(r, "lf_report_surface_csv", err)) != LF_OK)
         return rc;
-    rp_axis_label(r, 0, l0, sizeof l0);
-    if (r->ndim == 2) {
-        rp_axis_label(r, 1, l1, sizeof l1);
-        fprintf(fp, "%s,%s,ssr [N^2]\n", l0, l1);
-    } else {
-        fprintf(fp, "%s,ssr [N^2]\n", l0);
+    /* every axis value as text once (a grid repeats them) */
+    for (d = 0; d < r->ndim; d++) {
+        size_t q;
+        if (!(axs[d] = malloc(r->shape[d] * 32))) {
+            rc = lf_error_set(err, LF_EINTERNAL, "out of memory");
+            goto done;
+        }
+        for (q = 0; q < r->shape[d]; q++)
+            rp_num_exact(axs[d] + 32 * q, 32, r->values[d][q]);
+        rp_axis_label(r, d, lab, sizeof lab);
+        fprintf(fp, "%s,", lab);
+        idx[d] = 0;
     }
-    for (i = 0; i < r->n0; i++) {
-        rp_num_exact(a, sizeof a, r->values[0][i]);
-        for (j = 0; j < r->n1; j++) {
-            rp_num_exact(s, sizeof s, r->ssr[i * r->n1 + j]);
-            if (r->ndim == 2) {
-                rp_num_exact(b, sizeof b, r->values[1][j]);
-                fprintf(fp, "%s,%s,%s\n", a, b, s);
-            } else {
-                fprintf(fp, "%s,%s\n", a, s);
-            }
+    fputs("ssr [N^2]\n", fp);
+    for (c = 0; c < r->ncell; c++) {
+        for (d = 0; d < r->ndim; d++) {
+            fputs(axs[d] + 32 * idx[d], fp);
+            fputc(',', fp);
+        }
+        rp_num_exact(s, sizeof s, r->ssr[c]);
+        fputs(s, fp);
+        fputc('\n', fp);
+        for (d = r->ndim; d-- > 0;) {
+            if (++idx[d] < r->shape[d])
+                break;
+            idx[d] = 0;
         }
     }
-    return rp_stream_check(fp, err);
+    rc = rp_stream_check(fp, err);
+done:
+    for (d = 0; d < LF_SCAN_MAX_AXES; d++)
+        free(axs[d]);
+    return rc;
 }
 
 int lf_report_surface_csv_write(const char *path, const lf_scan_result *r, lf_error *err)
@@ -107,10 +121,50 @@ static void json_axis(FILE *fp, const lf_scan_result *r, size_t k)
     fputs("]}", fp);
 }
 
+/* ssr of the cells from `cell` on, nested one list per axis from axis d */
+static void json_nested(FILE *fp, const lf_scan_result *r, size_t d, size_t *cell)
+{
+    size_t q;
+    if (d >= LF_SCAN_MAX_AXES)
+        return;
+    fputc('[', fp);
+    for (q = 0; q < r->shape[d]; q++) {
+        if (q)
+            fputs(", ", fp);
+        if (d + 1 < r->ndim)
+            json_nested(fp, r, d + 1, cell);
+        else
+            json_num(fp, r->ssr[(*cell)++]);
+    }
+    fputc(']', fp);
+}
+
+static void json_minimum(FILE *fp, const lf_scan_result *r, const lf_scan_minimum *m)
+{
+    size_t d;
+    fputc('{', fp);
+    for (d = 0; d < r->ndim; d++) {
+        json_str(fp, r->axis[d].name);
+        fputs(": ", fp);
+        json_num(fp, r->values[d][m->idx[d]]);
+        fputs(", ", fp);
+    }
+    fputs("\"ssr\": ", fp);
+    json_num(fp, m->ssr);
+    fputs(", \"rms\": ", fp);
+    json_num(fp, r->n_samples ? sqrt(m->ssr / (double)r->n_samples) : NAN);
+    fprintf(fp, ", \"on_edge\": %s, \"cells\": %zu, \"index\": [", m->on_edge ? "true" : "false",
+            m->cells);
+    for (d = 0; d < r->ndim; d++)
+        fprintf(fp, "%s%zu", d ? ", " : "", m->idx[d]);
+    fputs("]}", fp);
+}
+
 int lf_report_surface_json(FILE *fp, const lf_scan_result *r, lf_error *err)
 {
-    size_t i, j, k, np;
+    size_t i, j, k, np, d;
     int rc, first;
+    static const char *const key[LF_SCAN_MAX_AXES] = {"x", "y", "z", "u", "w"};
     if (!fp)
         return lf_error_set(err, LF_EINTERNAL, "lf_report_surface_json: NULL stream");
     if ((rc = rp_result_check(r, "lf_report_surface_json", err)) != LF_OK)
@@ -119,16 +173,27 @@ int lf_report_surface_json(FILE *fp, const lf_scan_result *r, lf_error *err)
 
     fprintf(fp, "{\"grid\": {\"dims\": %zu, \"model\": ", r->ndim);
     json_str(fp, r->model->name);
-    fputs(", \"x\": ", fp);
-    json_axis(fp, r, 0);
-    if (r->ndim == 2) {
-        fputs(", \"y\": ", fp);
-        json_axis(fp, r, 1);
+    for (d = 0; d < r->ndim && d < 2; d++) {
+        fprintf(fp, ", \"%s\": ", key[d]);
+        json_axis(fp, r, d);
+    }
+    if (r->ndim > 2) {
+        fputs(", \"axes\": [", fp);
+        for (d = 0; d < r->ndim; d++) {
+            if (d)
+                fputs(", ", fp);
+            json_axis(fp, r, d);
+        }
+        fputc(']', fp);
     }
     fputs(", \"held\": {", fp);
     first = 1;
     for (k = 0; k < np; k++) {
-        if ((int)k == r->index[0] || (r->ndim == 2 && (int)k == r->index[1]))
+        int varied = 0;
+        for (d = 0; d < r->ndim; d++)
+            if ((int)k == r->index[d])
+                varied = 1;
+        if (varied)
             continue;
         if (!first)
             fputs(", ", fp);
@@ -139,41 +204,54 @@ int lf_report_surface_json(FILE *fp, const lf_scan_result *r, lf_error *err)
     }
     fprintf(fp, "}}, \"n\": %zu, \"seconds\": ", r->n_samples);
     json_num(fp, r->seconds);
-    fputs(", \"ssr_unit\": \"N^2\", \"ssr\": [", fp);
-    for (i = 0; i < r->n0; i++) {
-        fputs(i ? ", [" : "[", fp);
-        for (j = 0; j < r->n1; j++) {
-            if (j)
-                fputs(", ", fp);
-            json_num(fp, r->ssr[i * r->n1 + j]);
+    fputs(", \"ssr_unit\": \"N^2\", \"ssr\": ", fp);
+    if (r->ndim > 2) {
+        size_t cell = 0;
+        json_nested(fp, r, 0, &cell);
+    } else {
+        fputc('[', fp);
+        for (i = 0; i < r->n0; i++) {
+            fputs(i ? ", [" : "[", fp);
+            for (j = 0; j < r->n1; j++) {
+                if (j)
+                    fputs(", ", fp);
+                json_num(fp, r->ssr[i * r->n1 + j]);
+            }
+            fputc(']', fp);
         }
         fputc(']', fp);
     }
-    fputs("], \"minima\": [", fp);
+    fputs(", \"minima\": [", fp);
     for (k = 0; k < r->n_minima; k++) {
-        const lf_scan_minimum *m = &r->minima[k];
         if (k)
             fputs(", ", fp);
-        fputc('{', fp);
-        json_str(fp, r->axis[0].name);
-        fputs(": ", fp);
-        json_num(fp, r->values[0][m->i]);
-        if (r->ndim == 2) {
-            fputs(", ", fp);
-            json_str(fp, r->axis[1].name);
-            fputs(": ", fp);
-            json_num(fp, r->values[1][m->j]);
-        }
-        fputs(", \"ssr\": ", fp);
-        json_num(fp, m->ssr);
-        fputs(", \"rms\": ", fp);
-        json_num(fp, r->n_samples ? sqrt(m->ssr / (double)r->n_samples) : NAN);
-        fprintf(fp, ", \"on_edge\": %s, \"cells\": %zu, \"index\": [%zu", m->on_edge ? "true" : "false",
-                m->cells, m->i);
-        if (r->ndim == 2)
-            fprintf(fp, ", %zu", m->j);
-        fputs("]}", fp);
+        json_minimum(fp, r, &r->minima[k]);
     }
-    fputs("]}\n", fp);
+    fputc(']', fp);
+    if (r->ndim > 2) {
+        size_t a, b;
+        fputs(", \"projections\": [", fp);
+        first = 1;
+        for (a = 0; a < r->ndim; a++)
+            for (b = a; b < r->ndim; b++) {
+                lf_scan_result *p = lf_scan_project(r, a, b == a ? -1 : (int)b, err);
+                size_t cell = 0;
+                if (!p)
+                    return err && err->status ? err->status : LF_EINTERNAL;
+                fputs(first ? "{\"axes\": [" : ", {\"axes\": [", fp);
+                first = 0;
+                json_str(fp, r->axis[a].name);
+                if (b != a) {
+                    fputs(", ", fp);
+                    json_str(fp, r->axis[b].name);
+                }
+                fputs("], \"ssr\": ", fp);
+                json_nested(fp, p, 0, &cell);
+                fputc('}', fp);
+                lf_scan_result_free(p);
+            }
+        fputc(']', fp);
+    }
+    fputs("}\n", fp);
     return rp_stream_check(fp, err);
 }

@@ -605,6 +605,8 @@ int lf_report_surface_text(FILE *fp, const lf_scan_result *r, int width, lf_repo
     int rc;
     if ((rc = rp_result_check(r, "lf_report_surface_text", err)) != LF_OK)
         return rc;
+    if (r->ndim > 2)
+        return lf_report_surface_projections(fp, r, width, scale, err);
     if (r->ndim == 2)
         return lf_report_surface_map(fp, r, width, scale, err);
     return lf_report_surface_curve(fp, r, width, scale, err);
@@ -614,8 +616,9 @@ int lf_report_surface_text(FILE *fp, const lf_scan_result *r, int width, lf_repo
 
 int lf_report_minima_table(FILE *fp, const lf_scan_result *r, size_t max_rows, lf_error *err)
 {
-    size_t k, d, shown, w[2];
-    char head[2][96];
+    size_t k, d, shown, w[LF_SCAN_MAX_AXES];
+    char head[LF_SCAN_MAX_AXES][96];
+    const int narrow = r && r->ndim > 2; /* five axes still fit 80 columns */
     int rc;
 
     if (!fp)
@@ -629,24 +632,28 @@ int lf_report_minima_table(FILE *fp, const lf_scan_result *r, size_t max_rows, l
     shown = max_rows && max_rows < r->n_minima ? max_rows : r->n_minima;
     fprintf(fp, "%zu local minim%s, best first:\n", r->n_minima, r->n_minima == 1 ? "um" : "a");
     for (d = 0; d < r->ndim; d++) {
-        rp_axis_label(r, d, head[d], sizeof head[d]);
-        w[d] = strlen(head[d]) > 13 ? strlen(head[d]) : 13;
+        if (narrow)
+            snprintf(head[d], sizeof head[d], "%s", r->axis[d].name);
+        else
+            rp_axis_label(r, d, head[d], sizeof head[d]);
+        w[d] = strlen(head[d]) > (narrow ? 8 : 13) ? strlen(head[d]) : (narrow ? 8 : 13);
     }
     fprintf(fp, "%4s", "rank");
     for (d = 0; d < r->ndim; d++)
         fprintf(fp, "  %*s", (int)w[d], head[d]);
-    fprintf(fp, "  %13s  %11s  %s\n", "SSR [N^2]", "rms [N]", "note");
+    fprintf(fp, narrow ? "  %9s  %7s  %s\n" : "  %13s  %11s  %s\n", "SSR [N^2]", "rms [N]",
+            "note");
     for (k = 0; k < shown; k++) {
         const lf_scan_minimum *m = &r->minima[k];
         char note[96] = "";
         fprintf(fp, "%4zu", k + 1);
         for (d = 0; d < r->ndim; d++)
-            fprintf(fp, "  %*.6g", (int)w[d], d == 0 ? r->values[0][m->i] : r->values[1][m->j]);
-        fprintf(fp, "  %13.6g", m->ssr);
+            fprintf(fp, narrow ? "  %*.4g" : "  %*.6g", (int)w[d], r->values[d][m->idx[d]]);
+        fprintf(fp, narrow ? "  %9.4g" : "  %13.6g", m->ssr);
         if (r->n_samples)
-            fprintf(fp, "  %11.5g", sqrt(m->ssr / (double)r->n_samples));
+            fprintf(fp, narrow ? "  %7.4g" : "  %11.5g", sqrt(m->ssr / (double)r->n_samples));
         else
-            fprintf(fp, "  %11s", "-");
+            fprintf(fp, narrow ? "  %7s" : "  %11s", "-");
         if (m->on_edge)
             snprintf(note, sizeof note, "edge");
         if (m->cells > 1)
@@ -658,10 +665,70 @@ int lf_report_minima_table(FILE *fp, const lf_scan_result *r, size_t max_rows, l
     }
     if (shown < r->n_minima)
         fprintf(fp, "... and %zu more (the JSON output lists them all)\n", r->n_minima - shown);
+    if (narrow) {
+        fprintf(fp, "units:");
+        for (d = 0; d < r->ndim; d++)
+            fprintf(fp, " %s [%s]%s", r->axis[d].name, rp_axis_unit(r, d),
+                    d + 1 < r->ndim ? "," : "\n");
+    }
     if (r->minima[0].on_edge)
         fprintf(fp, "note: the best minimum lies on the edge of the grid, so the true minimum\n"
                     "      may lie outside it: widen that axis\n");
     if (!r->n_samples)
         fprintf(fp, "(rms needs the number of samples: not known for this grid)\n");
     return rp_stream_check(fp, err);
+}
+
+/* The hidden axes of a projection of r onto a (and b >= 0), "NAME, NAME". */
+static void hidden_list(const lf_scan_result *r, size_t a, int b, char *buf, size_t size)
+{
+    size_t d, used = 0;
+    buf[0] = '\0';
+    for (d = 0; d < r->ndim && used + 1 < size; d++) {
+        int k;
+        if (d == a || (b >= 0 && d == (size_t)b))
+            continue;
+        k = snprintf(buf + used, size - used, "%s%s", used ? ", " : "", r->axis[d].name);
+        if (k < 0)
+            break;
+        used += (size_t)k;
+    }
+}
+
+int lf_report_surface_projections(FILE *fp, const lf_scan_result *r, int width,
+                                   lf_report_scale scale, lf_error *err)
+{
+    size_t a, b;
+    char hid[256];
+    int rc;
+    if (!fp)
+        return lf_error_set(err, LF_EINTERNAL, "lf_report_surface_projections: NULL stream");
+    if ((rc = rp_result_check(r, "lf_report_surface_projections", err)) != LF_OK)
+        return rc;
+    fprintf(fp, "%zu-D grid of %zu points; each view below is a projection: at every point of "
+                "the\nview, the lowest SSR over the axes it hides (a profile of the surface).\n\n",
+            r->ndim, r->ncell);
+    for (a = 0; a < r->ndim && rc == LF_OK; a++)
+        for (b = a + 1; b < r->ndim && rc == LF_OK; b++) {
+            lf_scan_result *p = lf_scan_project(r, a, (int)b, err);
+            if (!p)
+                return err && err->status ? err->status : LF_EINTERNAL;
+            hidden_list(r, a, (int)b, hid, sizeof hid);
+            fprintf(fp, "-- %s and %s, minimum over %s --\n", r->axis[a].name, r->axis[b].name,
+                    r->ndim > 2 ? hid : "nothing");
+            rc = lf_report_surface_map(fp, p, width, scale, err);
+            fputc('\n', fp);
+            lf_scan_result_free(p);
+        }
+    for (a = 0; a < r->ndim && rc == LF_OK; a++) {
+        lf_scan_result *p = lf_scan_project(r, a, -1, err);
+        if (!p)
+            return err && err->status ? err->status : LF_EINTERNAL;
+        hidden_list(r, a, -1, hid, sizeof hid);
+        fprintf(fp, "-- %s, minimum over %s --\n", r->axis[a].name, hid);
+        rc = lf_report_surface_curve(fp, p, width, scale, err);
+        fputc('\n', fp);
+        lf_scan_result_free(p);
+    }
+    return rc == LF_OK ? rp_stream_check(fp, err) : rc;
 }

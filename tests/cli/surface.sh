@@ -147,8 +147,9 @@ expect_exit 64 "LO >= HI" "$BIN" surface "$DATA" --params "$PARAMS" --vary Fs=8e
 expect_exit 64 "N < 2" "$BIN" surface "$DATA" --params "$PARAMS" --vary Fs=4e4:8e4:1
 expect_exit 64 "log with LO <= 0" "$BIN" surface "$DATA" --params "$PARAMS" --vary sigma2=0:1e5:5:log
 expect_exit 64 "malformed --vary" "$BIN" surface "$DATA" --params "$PARAMS" --vary Fs
-expect_exit 64 "three --vary" "$BIN" surface "$DATA" --params "$PARAMS" --vary Fs=4e4:8e4:3 \
-    --vary vs=1e-3:1e-2:3 --vary sigma2=1e5:2e5:3
+expect_exit 64 "six --vary" "$BIN" surface "$DATA" --params "$PARAMS" --vary Fs=4e4:8e4:3 \
+    --vary vs=1e-3:1e-2:3 --vary sigma2=1e5:2e5:3 --vary sigma0=1e9:2e9:3 --vary Fc=4e4:5e4:3 \
+    --vary sigma1=0:1e5:3
 expect_exit 64 "same parameter twice" "$BIN" surface "$DATA" --params "$PARAMS" --vary Fs=4e4:8e4:3 \
     --vary Fs=5e4:6e4:3
 expect_exit 64 "no --vary" "$BIN" surface "$DATA" --params "$PARAMS"

@@ -64,14 +64,24 @@ int lf_report_surface_map(FILE *fp, const lf_scan_result *r, int width,
 int lf_report_surface_curve(FILE *fp, const lf_scan_result *r, int width,
                             lf_report_scale scale, lf_error *err);
 
-/* The map for a 2-D scan, the curve for a 1-D one. */
+/* The map for a 2-D scan, the curve for a 1-D one, the projections
+ * (lf_report_surface_projections) for 3-D and up. */
 int lf_report_surface_text(FILE *fp, const lf_scan_result *r, int width,
                            lf_report_scale scale, lf_error *err);
+
+/* The projections of an N-D scan (lf_scan_project): the map of every pair
+ * of axes (the lowest SSR over the other axes at each point), then the
+ * curve of every axis alone, each headed by the axes it hides.  Works for
+ * any dimension (in 2-D the one map is the grid itself). */
+int lf_report_surface_projections(FILE *fp, const lf_scan_result *r, int width,
+                                  lf_report_scale scale, lf_error *err);
 
 /* Table of the local minima, best first: rank, the varied parameters'
  * values with units, SSR [N^2], rms [N] (= sqrt(SSR / n_samples)) and a
  * note ("edge" when the minimum lies on the grid boundary, the plateau
- * size when several equal cells form it).  max_rows: 0 = every minimum;
+ * size when several equal cells form it).  With three or more axes the
+ * columns are narrower (4 significant digits) and the units follow the
+ * table.  max_rows: 0 = every minimum;
  * otherwise at most that many rows and a line saying how many were left
  * out. */
 int lf_report_minima_table(FILE *fp, const lf_scan_result *r,
@@ -79,10 +89,11 @@ int lf_report_minima_table(FILE *fp, const lf_scan_result *r,
 
 /* ---------------------------------------------------------- data files */
 
-/* CSV of the grid, one row per grid point in ssr order (i outer, j inner):
- * header "NAME0 [UNIT0],NAME1 [UNIT1],ssr [N^2]" (the second column only
- * in 2-D); values with 17 significant digits at most (exact round trip);
- * an invalid point's ssr is "nan". */
+/* CSV of the grid, one row per grid point in ssr order (row-major, the
+ * last axis fastest): header "NAME0 [UNIT0],NAME1 [UNIT1],…,ssr [N^2]"
+ * (one column per axis); values with 17 significant digits at most (exact
+ * round trip); an invalid point's ssr is "nan".  Written row by row (no
+ * copy of the grid as text is held). */
 int lf_report_surface_csv(FILE *fp, const lf_scan_result *r, lf_error *err);
 
 /* Same, written atomically to path.  LF_ECANTCREAT when the file cannot be
@@ -104,7 +115,13 @@ int lf_report_surface_csv_write(const char *path, const lf_scan_result *r,
  * 1-D every row holds one value); NaN is written as null.  minima are
  * sorted best first; "index" holds the grid indices ([i] in 1-D), "cells"
  * the plateau size, rms = sqrt(ssr / n) [N] (null when n is 0).  Numbers
- * are written with the fewest digits that read back exactly. */
+ * are written with the fewest digits that read back exactly.
+ * With three axes or more: "grid" also has "axes": [x, y, z, …] (every
+ * axis, in order; "x" and "y" are the first two), "ssr" nests one list per
+ * axis (ssr[i][j][k]…), every minimum names every axis, and
+ * "projections" holds {"axes": ["A"], "ssr": [..]} for every axis and
+ * {"axes": ["A", "B"], "ssr": [[..], ..]} for every pair: the lowest SSR
+ * over the other axes. */
 int lf_report_surface_json(FILE *fp, const lf_scan_result *r, lf_error *err);
 
 /* ------------------------------------------------------------- figures */
@@ -123,7 +140,10 @@ void lf_plot_default_options(lf_plot_options *opt);
 /* PNG of a scan.  2-D: shaded contour map of the SSR (log10 when the scale
  * is log) with contour lines, a colour bar, the local minima marked and
  * numbered in rank order (the best one a star); 1-D: SSR against the
- * parameter with the grid points and the minima marked.  Axes are labelled
+ * parameter with the grid points and the minima marked; 3-D and up: a
+ * corner plot — below the diagonal the map of every pair of axes, on it
+ * the curve of every axis, each a projection (the lowest SSR over the
+ * hidden axes), on one shading scale, the best minimum marked.  Axes are labelled
  * with units and are logarithmic for log-spaced axes.  opt may be NULL.
  * Written atomically to path; LF_ECANTCREAT when it cannot be created,
  * LF_EUSAGE when r holds no valid point.  PLplot prints nothing; it is not
