@@ -36,15 +36,20 @@ static void help(void)
            "     sigma1 and sigma2, and the Fs-vs map with every local minimum;\n"
            "  5. a test with a hidden effect (datasets/friction-13kip-hot.csv): the base\n"
            "     fit, where it fails, which effect is missing (ranked, with p-values), the\n"
-           "     refit with that effect, the error falling to the noise floor, adequate.\n"
+           "     refit with that effect, the error falling to the noise floor, adequate;\n"
+           "  6. the 200 kN MFD scaled from Table 1 (the thesis's Table 2) and its loops\n"
+           "     at 0-100 %% of 12 V (Figures 35-36), beside the 200 kN MR damper's;\n"
+           "  7. the building check: that MFD at storey 1 of the thesis's 3-storey\n"
+           "     building on the synthetic record, passive, beside the uncontrolled one.\n"
            "Each step is printed as the lugrefit command that does it.\n\n"
            "  --data DIR   where the datasets are (default: ./datasets, then the\n"
            "               source tree's, then the installed copy; env LUGREFIT_DATA)\n"
            "  --out DIR    where figures and CSVs go (default: out/tour)\n"
            "  --quick      coarser grids\n"
            "  --between smooth|linear\n"
-           "               the between-sample model every step replays with (default:\n"
-           "               smooth; see lugrefit replay --help)\n");
+           "               the between-sample model of steps 1-5, which replay a record\n"
+           "               (default: smooth; see lugrefit replay --help); the device and\n"
+           "               the building of steps 6-7 step with the exact zero-order hold\n");
 }
 
 static int is_dir_with(const char *dir, const char *file)
@@ -54,33 +59,16 @@ static int is_dir_with(const char *dir, const char *file)
     return access(p, R_OK) == 0;
 }
 
-static int mkdir_p(const char *path)
-{
-    char buf[4096];
-    size_t i, n = strlen(path);
-    if (n >= sizeof buf)
-        return -1;
-    memcpy(buf, path, n + 1);
-    for (i = 1; i <= n; i++) {
-        if (buf[i] == '/' || buf[i] == '\0') {
-            char c = buf[i];
-            buf[i] = '\0';
-            if (mkdir(buf, 0777) != 0 && errno != EEXIST)
-                return -1;
-            buf[i] = c;
-        }
-    }
-    return 0;
-}
-
-/* --between, passed on to every step (NULL: each command's default). */
+/* --between, passed on to every step that replays a record (NULL: each
+ * command's default). */
 static const char *tour_between;
 
 static int run(int (*fn)(int, char **), int argc, char **argv)
 {
     char *av[24], flag[] = "--between", value[32];
+    const int replays = fn == cmd_replay || fn == cmd_fit || fn == cmd_surface || fn == cmd_compare;
     int i, rc;
-    if (tour_between && argc + 3 <= (int)(sizeof av / sizeof av[0])) {
+    if (tour_between && replays && argc + 3 <= (int)(sizeof av / sizeof av[0])) {
         snprintf(value, sizeof value, "%s", tour_between);
         for (i = 0; i < argc; i++)
             av[i] = argv[i];
@@ -146,6 +134,37 @@ done:
     return rc;
 }
 
+/* issue 10: the 200 kN MFD scaled from Table 1 (or the fit), its loops
+ * (the thesis's Figures 35-36) and the MR damper it is compared with */
+static int tour_device(const char *out, const char *table1, const char *fit)
+{
+    char mfd[4096], png[4096], csv[4096], mrpng[4096];
+    const char *src = access(table1, R_OK) == 0 ? table1 : fit;
+    int rc;
+    printf("\n== 6. The 200 kN Modified Friction Device: the thesis's scaling (Table 2) and "
+           "its loops (Figures 35-36) ==\n");
+    snprintf(mfd, sizeof mfd, "%s/mfd200.json", out);
+    snprintf(png, sizeof png, "%s/mfd200-loops.png", out);
+    snprintf(csv, sizeof csv, "%s/mfd200-loops.csv", out);
+    snprintf(mrpng, sizeof mrpng, "%s/mr200-loops.png", out);
+    {
+        char *a[] = {"scale", (char *)src, "--preset", "thesis-mfd200", "-o", mfd, NULL};
+        if ((rc = run(cmd_scale, 6, a)) != 0)
+            return rc;
+    }
+    {
+        char *a[] = {"loops", mfd, "--plot", png, "-o", csv, NULL};
+        if ((rc = run(cmd_loops, 6, a)) != 0)
+            return rc;
+    }
+    {
+        char *a[] = {"loops", "--damper", "mr", "--plot", mrpng, NULL};
+        if ((rc = run(cmd_loops, 5, a)) != 0)
+            return rc;
+    }
+    return 0;
+}
+
 int cmd_tour(int argc, char **argv)
 {
     const char *data = getenv("LUGREFIT_DATA"), *out = "out/tour";
@@ -190,7 +209,7 @@ int cmd_tour(int argc, char **argv)
                         "(give --data DIR)\n", data);
         return LF_ENOINPUT;
     }
-    if (mkdir_p(out) != 0) {
+    if (tool_mkdir_p(out) != 0) {
         fprintf(stderr, "lugrefit: tour: cannot create the output folder '%s': %s\n", out,
                 strerror(errno));
         return LF_ECANTCREAT;
@@ -306,6 +325,24 @@ int cmd_tour(int argc, char **argv)
             return rc;
     }
 end:
+    if ((rc = tour_device(out, table1, f[7])) != 0)
+        return rc;
+    /* ---- issue 11: the building check (keep this block the last step) ---- */
+    printf("\n== 7. The building check: the thesis's 3-storey building on the default "
+           "(synthetic) record, uncontrolled and with the passive 200 kN MFD of step 6 at "
+           "storey 1 ==\n");
+    {
+        char bdir[4096], bdev[4096];
+        snprintf(bdir, sizeof bdir, "%s/building", out);
+        snprintf(bdev, sizeof bdev, "%s/mfd200.json", out);
+        {
+            char *a[] = {"building", "--device", bdev, "--storeys", "1", "--control", "passive",
+                         "--plots", bdir, "--quiet", NULL};
+            if ((rc = run(cmd_building, 10, a)) != 0)
+                return rc;
+        }
+    }
+    /* ---- end of the building check ---- */
     printf("\nFigures and tables are in %s/.\n", out);
     return 0;
 }
