@@ -190,13 +190,13 @@ void lf_kernel_vp_sums(const double *p, const double *t, const double *v, const 
 {
     double E[LF_BLOCK], C[LF_BLOCK], A[LF_BLOCK], Z[LF_BLOCK];
     const double s0 = p[LF_P_SIGMA0];
-    double z = 0.0, S0 = 0, S1 = 0, S2 = 0, S3 = 0, S4 = 0, S5 = 0;
+    double z = 0.0, S[6] = {0, 0, 0, 0, 0, 0};
     size_t i0, j;
     if (n && (!mask || mask[0])) {
         double y = f[0];
-        S2 += v[0] * v[0];
-        S4 += v[0] * y;
-        S5 += y * y;
+        S[2] += v[0] * v[0];
+        S[4] += v[0] * y;
+        S[5] += y * y;
     }
     for (i0 = 1; i0 < n; i0 += LF_BLOCK) {
         size_t m = n - i0 < LF_BLOCK ? n - i0 : LF_BLOCK;
@@ -208,20 +208,10 @@ void lf_kernel_vp_sums(const double *p, const double *t, const double *v, const 
                 continue;
             w = A[j] * (Z[j] - z);
             y = f[i0 + j] - s0 * z;
-            S0 += w * w;
-            S1 += w * vv;
-            S2 += vv * vv;
-            S3 += w * y;
-            S4 += vv * y;
-            S5 += y * y;
+            LF_VP_ADD(S, w, vv, y);
         }
     }
-    sums[0] = S0;
-    sums[1] = S1;
-    sums[2] = S2;
-    sums[3] = S3;
-    sums[4] = S4;
-    sums[5] = S5;
+    memcpy(sums, S, sizeof S);
 }
 
 void lf_kernel_jacobian(const double *p, const double *t, const double *v, size_t n,
@@ -311,22 +301,7 @@ typedef struct lane_block {
     lf_vd E[LF_LBLOCK], C[LF_LBLOCK], A[LF_LBLOCK], Z[LF_LBLOCK];
 } lane_block;
 
-typedef struct lane_par {
-    lf_vd s0, s1, s2, fc, df, inv_vs, inv_s0;
-} lane_par;
-
-LF_VI void lane_par_load(const lf_lanes *L, lane_par *q)
-{
-    q->s0 = lf_v_load(L->s0);
-    q->s1 = lf_v_load(L->s1);
-    q->s2 = lf_v_load(L->s2);
-    q->fc = lf_v_load(L->fc);
-    q->df = lf_v_load(L->df);
-    q->inv_vs = lf_v_load(L->inv_vs);
-    q->inv_s0 = lf_v_load(L->inv_s0);
-}
-
-LF_VI void prepare_lanes(const lane_par *q, const double *restrict tb, const double *restrict vb,
+LF_VI void prepare_lanes(const lf_lane_par *q, const double *restrict tb, const double *restrict vb,
                          size_t m, lane_block *restrict B)
 {
     size_t j;
@@ -343,10 +318,10 @@ LF_CLONES void lf_kernel_ssr_lanes(const lf_lanes *restrict L, const double *res
                                    double *restrict ssr)
 {
     lane_block B;
-    lane_par q;
+    lf_lane_par q;
     lf_vd z = lf_v_set1(0.0), s = lf_v_set1(0.0);
     size_t i0, j;
-    lane_par_load(L, &q);
+    lf_lane_par_load(L, &q);
     if (n && (!mask || mask[0])) {
         lf_vd r = f[0] - q.s2 * v[0];
         s = r * r;
@@ -372,16 +347,17 @@ LF_CLONES void lf_kernel_vp_sums_lanes(const lf_lanes *restrict L, const double 
                                        double *restrict sums)
 {
     lane_block B;
-    lane_par q;
-    lf_vd z = lf_v_set1(0.0), S0 = z, S1 = z, S2 = z, S3 = z, S4 = z, S5 = z;
-    double out[6][LF_LANES];
-    size_t i0, j, l, k;
-    lane_par_load(L, &q);
+    lf_lane_par q;
+    lf_vd z = lf_v_set1(0.0), S[6];
+    size_t i0, j, k;
+    for (k = 0; k < 6; k++)
+        S[k] = z;
+    lf_lane_par_load(L, &q);
     if (n && (!mask || mask[0])) {
         double y = f[0];
-        S2 += v[0] * v[0];
-        S4 += v[0] * y;
-        S5 += y * y;
+        S[2] += v[0] * v[0];
+        S[4] += v[0] * y;
+        S[5] += y * y;
     }
     for (i0 = 1; i0 < n; i0 += LF_LBLOCK) {
         size_t m = n - i0 < LF_LBLOCK ? n - i0 : LF_LBLOCK;
@@ -394,23 +370,10 @@ LF_CLONES void lf_kernel_vp_sums_lanes(const lf_lanes *restrict L, const double 
                 continue;
             w = B.A[j] * (B.Z[j] - z);
             y = fi - q.s0 * z;
-            S0 += w * w;
-            S1 += w * vv;
-            S2 += vv * vv;
-            S3 += w * y;
-            S4 += vv * y;
-            S5 += y * y;
+            LF_VP_ADD(S, w, vv, y);
         }
     }
-    lf_v_store(out[0], S0);
-    lf_v_store(out[1], S1);
-    lf_v_store(out[2], S2);
-    lf_v_store(out[3], S3);
-    lf_v_store(out[4], S4);
-    lf_v_store(out[5], S5);
-    for (l = 0; l < LF_LANES; l++)
-        for (k = 0; k < 6; k++)
-            sums[l * 6 + k] = out[k][l];
+    lf_v_put_sums6(S, sums);
 }
 
 /* ---- a trajectory shared by many (σ1, σ2) ------------------------------ */

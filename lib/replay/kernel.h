@@ -13,14 +13,44 @@
 #include <stdint.h>
 #include <string.h>
 
+/* e^r for |r| <= ln2/2 by its Taylor series to r^13 (truncation < 4e-18),
+ * by Estrin's scheme: pairs, then pairs of pairs with r², r⁴, r⁸ — a chain
+ * of dependent operations a third as long as Horner's, which is what
+ * bounds the kernels.  For a double and for simd.h's lf_vd alike (the
+ * same operations, so the same bits); the other arguments are the
+ * caller's temporaries of r's type, p the result. */
+#define LF_EXP_ESTRIN(r, r2, r4, r8, q0, q1, q2, q3, q4, q5, q6, p)                        \
+    do {                                                                                    \
+        r2 = r * r;                                                                         \
+        r4 = r2 * r2;                                                                       \
+        r8 = r4 * r4;                                                                       \
+        q0 = 1.0 + r;                                                                       \
+        q1 = 0.5 + r * (1.0 / 6.0);                                                         \
+        q2 = 1.0 / 24.0 + r * (1.0 / 120.0);                                                \
+        q3 = 1.0 / 720.0 + r * (1.0 / 5040.0);                                              \
+        q4 = 1.0 / 40320.0 + r * (1.0 / 362880.0);                                          \
+        q5 = 1.0 / 3628800.0 + r * (1.0 / 39916800.0);                                      \
+        q6 = 1.0 / 479001600.0 + r * (1.0 / 6227020800.0);                                  \
+        p = ((q0 + q1 * r2) + (q2 + q3 * r2) * r4) + ((q4 + q5 * r2) + q6 * r4) * r8;       \
+    } while (0)
+
+/* The six sums of variable projection (lf_replay_vp_sums) of one sample,
+ * added to S[0..5]: {w², w·v, v², w·y, v·y, y²} (double or lf_vd). */
+#define LF_VP_ADD(S, w, vv, y)                                                              \
+    do {                                                                                    \
+        (S)[0] += (w) * (w);                                                                \
+        (S)[1] += (w) * (vv);                                                               \
+        (S)[2] += (vv) * (vv);                                                              \
+        (S)[3] += (w) * (y);                                                                \
+        (S)[4] += (vv) * (y);                                                               \
+        (S)[5] += (y) * (y);                                                                \
+    } while (0)
+
 /* exp(x) for x <= 0, inlined (see lf_exp_nonpos).  simd.h's
  * lf_v_exp_nonpos is the same sequence of operations on a vector. */
 static inline double lf_exp_nonpos_inline(double x)
 {
-    /* Cody–Waite: x = k·ln2 + r, |r| <= ln2/2; e^r by its Taylor series to
-     * r^13 (truncation < 4e-18), evaluated by Estrin's scheme (pairs, then
-     * pairs of pairs with r², r⁴, r⁸: a chain of dependent operations a
-     * third as long as Horner's, which is what bounds the kernels); 2^k by
+    /* Cody–Waite: x = k·ln2 + r, |r| <= ln2/2; e^r (LF_EXP_ESTRIN); 2^k by
      * building the exponent bits. */
     const double shift = 0x1.8p52, log2e = 1.4426950408889634;
     const double ln2_hi = 6.93147180369123816490e-01, ln2_lo = 1.90821492927058770002e-10;
@@ -30,17 +60,7 @@ static inline double lf_exp_nonpos_inline(double x)
     t = x * log2e + shift;
     k = t - shift;
     r = (x - k * ln2_hi) - k * ln2_lo;
-    r2 = r * r;
-    r4 = r2 * r2;
-    r8 = r4 * r4;
-    q0 = 1.0 + r;
-    q1 = 0.5 + r * (1.0 / 6.0);
-    q2 = 1.0 / 24.0 + r * (1.0 / 120.0);
-    q3 = 1.0 / 720.0 + r * (1.0 / 5040.0);
-    q4 = 1.0 / 40320.0 + r * (1.0 / 362880.0);
-    q5 = 1.0 / 3628800.0 + r * (1.0 / 39916800.0);
-    q6 = 1.0 / 479001600.0 + r * (1.0 / 6227020800.0);
-    p = ((q0 + q1 * r2) + (q2 + q3 * r2) * r4) + ((q4 + q5 * r2) + q6 * r4) * r8;
+    LF_EXP_ESTRIN(r, r2, r4, r8, q0, q1, q2, q3, q4, q5, q6, p);
     memcpy(&bits, &t, sizeof bits);
     /* low bits of t hold k (two's complement); 2^k = (k + 1023) << 52 */
     bits = (bits + 1023u) << 52;

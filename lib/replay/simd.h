@@ -19,6 +19,8 @@
 #include <stdint.h>
 #include <string.h>
 
+#include "replay/kernel.h"
+
 #define LF_VW 8
 
 /* No lf_vd crosses a call (everything is inlined), so the warning that
@@ -62,6 +64,35 @@ LF_VI lf_vd lf_v_sign(lf_vd x)
 /* a > b ? a : b, elementwise (the scalar code's max) */
 LF_VI lf_vd lf_v_max(lf_vd a, lf_vd b) { return lf_v_sel(a > b, a, b); }
 LF_VI lf_vd lf_v_min(lf_vd a, lf_vd b) { return lf_v_sel(a < b, a, b); }
+/* The six sums of LF_VW lanes, S[k] element l, into sums[l*6 + k]. */
+LF_VI void lf_v_put_sums6(const lf_vd *S, double *sums)
+{
+    double out[6][LF_VW];
+    int k, l;
+    for (k = 0; k < 6; k++)
+        lf_v_store(out[k], S[k]);
+    for (l = 0; l < LF_VW; l++)
+        for (k = 0; k < 6; k++)
+            sums[l * 6 + k] = out[k][l];
+}
+
+/* The lanes' parameters (kernel.h's lf_lanes) as vectors. */
+typedef struct lf_lane_par {
+    lf_vd s0, s1, s2, fc, df, inv_vs, inv_s0, kn;
+} lf_lane_par;
+
+LF_VI void lf_lane_par_load(const lf_lanes *L, lf_lane_par *q)
+{
+    q->s0 = lf_v_load(L->s0);
+    q->s1 = lf_v_load(L->s1);
+    q->s2 = lf_v_load(L->s2);
+    q->fc = lf_v_load(L->fc);
+    q->df = lf_v_load(L->df);
+    q->inv_vs = lf_v_load(L->inv_vs);
+    q->inv_s0 = lf_v_load(L->inv_s0);
+    q->kn = lf_v_load(L->kn);
+}
+
 /* any element of m set */
 LF_VI int lf_v_any(lf_vm m)
 {
@@ -74,7 +105,7 @@ LF_VI int lf_v_any(lf_vm m)
 }
 
 /* lf_exp_nonpos_inline (kernel.h), elementwise: the same operations in the
- * same order, hence the same bits. */
+ * same order (LF_EXP_ESTRIN), hence the same bits. */
 LF_VI lf_vd lf_v_exp_nonpos(lf_vd x)
 {
     const double shift = 0x1.8p52, log2e = 1.4426950408889634;
@@ -85,17 +116,7 @@ LF_VI lf_vd lf_v_exp_nonpos(lf_vd x)
     t = x * log2e + shift;
     k = t - shift;
     r = (x - k * ln2_hi) - k * ln2_lo;
-    r2 = r * r;
-    r4 = r2 * r2;
-    r8 = r4 * r4;
-    q0 = 1.0 + r;
-    q1 = 0.5 + r * (1.0 / 6.0);
-    q2 = 1.0 / 24.0 + r * (1.0 / 120.0);
-    q3 = 1.0 / 720.0 + r * (1.0 / 5040.0);
-    q4 = 1.0 / 40320.0 + r * (1.0 / 362880.0);
-    q5 = 1.0 / 3628800.0 + r * (1.0 / 39916800.0);
-    q6 = 1.0 / 479001600.0 + r * (1.0 / 6227020800.0);
-    p = ((q0 + q1 * r2) + (q2 + q3 * r2) * r4) + ((q4 + q5 * r2) + q6 * r4) * r8;
+    LF_EXP_ESTRIN(r, r2, r4, r8, q0, q1, q2, q3, q4, q5, q6, p);
     bits = ((lf_vu)t + 1023u) << 52;
     return p * (lf_vd)bits;
 }

@@ -637,16 +637,11 @@ void lf_kernel_s_vp_sums(const double *p, const double *t, const double *v, cons
     double E[LF_BLOCK + LF_VW], C[LF_BLOCK + LF_VW], K[LF_BLOCK + LF_VW];
     double G[LF_BLOCK + LF_VW], IG[LF_BLOCK + LF_VW], FL[LF_BLOCK + LF_VW];
     const double s0 = p[LF_P_SIGMA0];
-    double z = 0.0, S0 = 0, S1 = 0, S2 = 0, S3 = 0, S4 = 0, S5 = 0;
+    double z = 0.0, S[6] = {0, 0, 0, 0, 0, 0};
     size_t i0, j;
     if (n && (!mask || mask[0])) {
         double w = u[0], y = f[0];
-        S0 += w * w;
-        S1 += w * u[0];
-        S2 += u[0] * u[0];
-        S3 += w * y;
-        S4 += u[0] * y;
-        S5 += y * y;
+        LF_VP_ADD(S, w, u[0], y);
     }
     for (i0 = 1; i0 < n; i0 += LF_BLOCK) {
         size_t m = n - i0 < LF_BLOCK ? n - i0 : LF_BLOCK;
@@ -660,20 +655,10 @@ void lf_kernel_s_vp_sums(const double *p, const double *t, const double *v, cons
                 continue;
             w = uu - K[j] * z;
             y = f[i0 + j] - s0 * z;
-            S0 += w * w;
-            S1 += w * uu;
-            S2 += uu * uu;
-            S3 += w * y;
-            S4 += uu * y;
-            S5 += y * y;
+            LF_VP_ADD(S, w, uu, y);
         }
     }
-    sums[0] = S0;
-    sums[1] = S1;
-    sums[2] = S2;
-    sums[3] = S3;
-    sums[4] = S4;
-    sums[5] = S5;
+    memcpy(sums, S, sizeof S);
 }
 
 void lf_kernel_s_jacobian(const double *p, const double *t, const double *v, const double *u,
@@ -737,23 +722,7 @@ typedef struct s_lane_block {
     double hh[LF_SBLOCK];
 } s_lane_block;
 
-typedef struct s_lane_par {
-    lf_vd s0, s1, s2, fc, df, inv_vs, inv_s0, kn;
-} s_lane_par;
-
-LF_VI void s_lane_par_load(const lf_lanes *L, s_lane_par *q)
-{
-    q->s0 = lf_v_load(L->s0);
-    q->s1 = lf_v_load(L->s1);
-    q->s2 = lf_v_load(L->s2);
-    q->fc = lf_v_load(L->fc);
-    q->df = lf_v_load(L->df);
-    q->inv_vs = lf_v_load(L->inv_vs);
-    q->inv_s0 = lf_v_load(L->inv_s0);
-    q->kn = lf_v_load(L->kn);
-}
-
-LF_VI void prepare_lanes(const s_lane_par *q, const double *restrict tb,
+LF_VI void prepare_lanes(const lf_lane_par *q, const double *restrict tb,
                          const double *restrict vb, const double *restrict ub, size_t m,
                          double tol, s_lane_block *restrict B)
 {
@@ -836,10 +805,10 @@ LF_CLONES void lf_kernel_s_ssr_lanes(const lf_lanes *L, const double *t, const d
                                      double *ssr)
 {
     s_lane_block B;
-    s_lane_par q;
+    lf_lane_par q;
     lf_vd z = lf_v_set1(0.0), s = z;
     size_t i0, j;
-    s_lane_par_load(L, &q);
+    lf_lane_par_load(L, &q);
     if (n && (!mask || mask[0])) {
         lf_vd r = f[0] - (q.s1 * u[0] + q.s2 * u[0]);
         s = r * r;
@@ -867,19 +836,15 @@ LF_CLONES void lf_kernel_s_vp_sums_lanes(const lf_lanes *L, const double *t, con
                                          const lf_bt_opts *o, double *sums)
 {
     s_lane_block B;
-    s_lane_par q;
-    lf_vd z = lf_v_set1(0.0), S0 = z, S1 = z, S2 = z, S3 = z, S4 = z, S5 = z;
-    double out[6][LF_LANES];
-    size_t i0, j, l, k;
-    s_lane_par_load(L, &q);
+    lf_lane_par q;
+    lf_vd z = lf_v_set1(0.0), S[6];
+    size_t i0, j, k;
+    for (k = 0; k < 6; k++)
+        S[k] = z;
+    lf_lane_par_load(L, &q);
     if (n && (!mask || mask[0])) {
         double w = u[0], y = f[0];
-        S0 += w * w;
-        S1 += w * u[0];
-        S2 += u[0] * u[0];
-        S3 += w * y;
-        S4 += u[0] * y;
-        S5 += y * y;
+        LF_VP_ADD(S, w, u[0], y);
     }
     for (i0 = 1; i0 < n; i0 += LF_SBLOCK) {
         size_t m = n - i0 < LF_SBLOCK ? n - i0 : LF_SBLOCK;
@@ -894,23 +859,10 @@ LF_CLONES void lf_kernel_s_vp_sums_lanes(const lf_lanes *L, const double *t, con
                 continue;
             w = uu - B.K[j] * z;
             y = ff - q.s0 * z;
-            S0 += w * w;
-            S1 += w * uu;
-            S2 += uu * uu;
-            S3 += w * y;
-            S4 += uu * y;
-            S5 += y * y;
+            LF_VP_ADD(S, w, uu, y);
         }
     }
-    lf_v_store(out[0], S0);
-    lf_v_store(out[1], S1);
-    lf_v_store(out[2], S2);
-    lf_v_store(out[3], S3);
-    lf_v_store(out[4], S4);
-    lf_v_store(out[5], S5);
-    for (l = 0; l < LF_LANES; l++)
-        for (k = 0; k < 6; k++)
-            sums[l * 6 + k] = out[k][l];
+    lf_v_put_sums6(S, sums);
 }
 
 /* ---- a trajectory shared by many (σ1, σ2) (kernel.h) -------------------- */

@@ -16,18 +16,28 @@ static lugrefit_mpi_ops ops;
 /* MPI counts are int: larger messages go in pieces. */
 #define PIECE ((size_t)1 << 30)
 
-static int gather_bytes(const void *send, size_t n, void *recv, size_t *counts)
+/* Every rank's n on rank 0 (*all malloc'd there, NULL elsewhere). */
+static int gather_sizes(size_t n, unsigned long long **all)
 {
-    unsigned long long mine = n, *all = NULL;
-    int r, rc;
-    if (ops.rank == 0 && !(all = malloc((size_t)ops.size * sizeof *all)))
+    unsigned long long mine = n;
+    int rc;
+    *all = NULL;
+    if (ops.rank == 0 && !(*all = malloc((size_t)ops.size * sizeof **all)))
         return MPI_ERR_NO_MEM;
-    rc = MPI_Gather(&mine, 1, MPI_UNSIGNED_LONG_LONG, all, 1, MPI_UNSIGNED_LONG_LONG, 0,
+    rc = MPI_Gather(&mine, 1, MPI_UNSIGNED_LONG_LONG, *all, 1, MPI_UNSIGNED_LONG_LONG, 0,
                     MPI_COMM_WORLD);
     if (rc != MPI_SUCCESS) {
-        free(all);
-        return rc;
+        free(*all);
+        *all = NULL;
     }
+    return rc;
+}
+
+/* The payloads after the sizes: rank 0 receives into recv in rank order. */
+static int gather_payload(const void *send, size_t n, void *recv, const unsigned long long *all,
+                          size_t *counts)
+{
+    int r, rc = MPI_SUCCESS;
     if (ops.rank == 0) {
         size_t off = n;
         if (counts)
@@ -45,7 +55,6 @@ static int gather_bytes(const void *send, size_t n, void *recv, size_t *counts)
             }
             off += all[r];
         }
-        free(all);
         return rc;
     }
     {
@@ -59,29 +68,34 @@ static int gather_bytes(const void *send, size_t n, void *recv, size_t *counts)
     return rc;
 }
 
+static int gather_bytes(const void *send, size_t n, void *recv, size_t *counts)
+{
+    unsigned long long *all;
+    int rc = gather_sizes(n, &all);
+    if (rc == MPI_SUCCESS)
+        rc = gather_payload(send, n, recv, all, counts);
+    free(all);
+    return rc;
+}
+
 static int gather_bytes_alloc(const void *send, size_t n, void **recv, size_t *counts)
 {
-    unsigned long long mine = n, total = 0, *all = NULL;
-    int r, rc;
+    unsigned long long *all, total = 0;
+    int r, rc = gather_sizes(n, &all);
     *recv = NULL;
-    /* the total first, so that rank 0 can allocate */
-    if (ops.rank == 0 && !(all = malloc((size_t)ops.size * sizeof *all)))
-        return MPI_ERR_NO_MEM;
-    rc = MPI_Gather(&mine, 1, MPI_UNSIGNED_LONG_LONG, all, 1, MPI_UNSIGNED_LONG_LONG, 0,
-                    MPI_COMM_WORLD);
-    if (rc != MPI_SUCCESS) {
-        free(all);
+    if (rc != MPI_SUCCESS)
         return rc;
-    }
     if (ops.rank == 0) {
         for (r = 0; r < ops.size; r++)
             total += all[r];
-        free(all);
-        if (!(*recv = malloc(total ? (size_t)total : 1)))
+        if (!(*recv = malloc(total ? (size_t)total : 1))) {
+            free(all);
             return MPI_ERR_NO_MEM;
+        }
     }
-    /* the sizes travel again inside gather_bytes: simpler than a second protocol */
-    return gather_bytes(send, n, *recv, counts);
+    rc = gather_payload(send, n, *recv, all, counts);
+    free(all);
+    return rc;
 }
 
 static int bcast(void *buf, size_t n)
