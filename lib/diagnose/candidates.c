@@ -8,6 +8,7 @@
 #include <string.h>
 
 #include "diagnose/priv.h"
+#include "lugrefit/replay.h"
 
 #define GS_TOL_BASE 1e-9 /* a base column this close to the others is dropped */
 #define GS_TOL_EFF 1e-7  /* an effect column this close to the base span is dropped */
@@ -240,13 +241,41 @@ static int two_sided(const cand_work *cw)
     return 0;
 }
 
+/* The ladder's one call into the batched replay (lf_replay_ssr_batch_opt,
+ * on this thread: the candidates already run in parallel): every rung's
+ * SSR at once, each the same as a replay of that rung alone; the best
+ * rung (the first of equals, in ladder order) into *best, best_th.  The
+ * objective layer can re-point this one function.  -1: out of memory. */
+static int ladder_best(const cand_work *cw, const lf_history *h, const lf_model *m0,
+                       const unsigned char *fixed, double *best, double *best_th)
+{
+    double P[2 * NLADDER * DG_MAXP], S[2 * NLADDER];
+    lf_replay_options ro;
+    size_t q, nr = 0, np = cw->m->np;
+    int sd, sides = two_sided(cw) ? 2 : 1;
+    for (sd = 0; sd < sides; sd++)
+        for (q = 0; q < NLADDER; q++)
+            if (rung(cw, m0, fixed, (sd ? -1.0 : 1.0) * LADDER[q], P + nr * np))
+                nr++;
+    lf_replay_default_options(&ro);
+    ro.threads = 1;
+    if (lf_replay_ssr_batch_opt(cw->m, P, nr, h, &ro, S, NULL) != LF_OK)
+        return -1;
+    for (q = 0; q < nr; q++)
+        if (isfinite(S[q]) && S[q] < *best) {
+            *best = S[q];
+            memcpy(best_th, P + q * np, np * sizeof *best_th);
+        }
+    return 0;
+}
+
 static int screen_one(const base_work *bw, cand_work *cw, const lf_history *h,
                       const lf_model *m0, const double *theta0, const unsigned char *fixed)
 {
-    double step[DG_MAXP], th[DG_MAXP], best_th[DG_MAXP], tmp[DG_MAXP], ssr_null, ssr_t;
-    double best = INFINITY, *F = NULL;
-    size_t j, rank = 0, q;
-    int rc, sides, sd;
+    double step[DG_MAXP], best_th[DG_MAXP], tmp[DG_MAXP], ssr_null, ssr_t;
+    double best = INFINITY;
+    size_t j, rank = 0;
+    int rc;
     memcpy(cw->th_null, theta0, m0->np * sizeof *theta0);
     for (j = 0; j < cw->ke; j++)
         cw->th_null[m0->np + j] = cw->type->param[j].null_value;
@@ -263,21 +292,8 @@ static int screen_one(const base_work *bw, cand_work *cw, const lf_history *h,
         if (apply_step(cw, h, cw->th_null, fixed, step, bw->p0, 1.0, tmp) == 0)
             add_start(cw, tmp);
     }
-    if (!(F = malloc(h->n * sizeof *F)))
+    if (ladder_best(cw, h, m0, fixed, &best, best_th) < 0)
         return -1;
-    sides = two_sided(cw) ? 2 : 1;
-    for (sd = 0; sd < sides; sd++)
-        for (q = 0; q < NLADDER; q++) {
-            if (!rung(cw, m0, fixed, (sd ? -1.0 : 1.0) * LADDER[q], th))
-                continue;
-            if (dg_force(cw->m, h, th, F, &ssr_t) != 0)
-                continue;
-            if (ssr_t < best) {
-                best = ssr_t;
-                memcpy(best_th, th, cw->m->np * sizeof *th);
-            }
-        }
-    free(F);
     if (best < bw->ssr0) {
         add_start(cw, best_th);
         if (best < cw->ssr_lin)

@@ -360,6 +360,44 @@ static int cmp_gridpt(const void *a, const void *b)
 #define N_VS 7
 #define N_FS 4
 
+/* The grid stage's one call into the batched kernel: the sums of variable
+ * projection of every grid point over every file (lf_replay_vp_sums_batch:
+ * eight points at a time in SIMD lanes, in parallel; each point's sums
+ * are lf_replay_vp_sums_opt's, bit for bit), then σ1 and σ2 solved per
+ * point.  The objective layer can re-point this one function. */
+static int grid_sums(fitctx *c, gridpt *g, size_t total, const lf_replay_options *ro,
+                     double fix1, double fix2, lf_error *err)
+{
+    double *P = malloc(total * c->np * sizeof *P), *S = calloc(total * 6, sizeof *S);
+    double *Sf = malloc(total * 6 * sizeof *Sf);
+    size_t k, f, j;
+    int rc = LF_OK;
+    if (!P || !S || !Sf) {
+        rc = lf_error_set(err, LF_EINTERNAL, "out of memory");
+        goto done;
+    }
+    for (k = 0; k < total; k++)
+        memcpy(P + k * c->np, g[k].th, c->np * sizeof *P);
+    for (f = 0; f < c->nh && rc == LF_OK; f++) {
+        rc = lf_replay_vp_sums_batch(c->m, P, total, c->h[f], ro, Sf, err);
+        for (k = 0; k < 6 * total && rc == LF_OK; k++)
+            S[k] += Sf[k];
+    }
+    for (k = 0; k < total && rc == LF_OK; k++) {
+        int bad = 0;
+        for (j = 0; j < 6; j++)
+            bad |= !isfinite(S[6 * k + j]);
+        g[k].ssr = bad ? NAN
+                       : vp_solve(S + 6 * k, fix1, fix2, &g[k].th[LF_P_SIGMA1],
+                                  &g[k].th[LF_P_SIGMA2]);
+    }
+done:
+    free(P);
+    free(S);
+    free(Sf);
+    return rc;
+}
+
 static int run_grid(fitctx *c, const datasum *ds, const lf_fit_options *opt, gridpt **out,
                     size_t *nout, lf_error *err)
 {
@@ -373,8 +411,7 @@ static int run_grid(fitctx *c, const datasum *ds, const lf_fit_options *opt, gri
     const double fix2 = opt->fixed[LF_P_SIGMA2] ? opt->fix_value[LF_P_SIGMA2] : NAN;
     gridpt *g = calloc(total, sizeof *g);
     lf_replay_options gro;
-    long k;
-    size_t done = 0;
+    size_t k;
     int cancelled = 0;
     /* The grid only ranks starting points on a coarse lattice (σ0 and vs a
      * factor 3-5 apart): the straight-line between-sample model, which costs
@@ -383,12 +420,9 @@ static int run_grid(fitctx *c, const datasum *ds, const lf_fit_options *opt, gri
     gro.between = LF_BETWEEN_LINEAR;
     if (!g)
         return lf_error_set(err, LF_EINTERNAL, "out of memory");
-#pragma omp parallel for schedule(dynamic, 1)
-    for (k = 0; k < (long)total; k++) {
+    for (k = 0; k < total; k++) {
         gridpt *q = &g[k];
-        size_t i0 = (size_t)k / (nv * nf), i1 = ((size_t)k / nf) % nv, i2 = (size_t)k % nf, f;
-        double S[6] = {0, 0, 0, 0, 0, 0}, Sf[6];
-        int j, bad = 0;
+        size_t i0 = k / (nv * nf), i1 = (k / nf) % nv, i2 = k % nf;
         memcpy(q->th, c->theta, c->np * sizeof(double));
         q->i0 = (int)i0;
         q->i1 = (int)i1;
@@ -404,28 +438,17 @@ static int run_grid(fitctx *c, const datasum *ds, const lf_fit_options *opt, gri
             q->th[LF_P_FS] = fs_ratio[i2] * fc;
         q->th[LF_P_SIGMA1] = 0.0;
         q->th[LF_P_SIGMA2] = 0.0;
-        for (f = 0; f < c->nh && !bad; f++) {
-            if (lf_replay_vp_sums_opt(c->m, q->th, c->h[f], &gro, Sf, NULL) != LF_OK)
-                bad = 1;
-            for (j = 0; j < 6; j++)
-                S[j] += Sf[j];
+    }
+    if (opt->progress && opt->progress(opt->progress_ctx, 0, total))
+        cancelled = 1;
+    if (!cancelled) {
+        int rc = grid_sums(c, g, total, &gro, fix1, fix2, err);
+        if (rc != LF_OK) {
+            free(g);
+            return rc;
         }
-        q->ssr = bad ? NAN
-                     : vp_solve(S, fix1, fix2, &q->th[LF_P_SIGMA1], &q->th[LF_P_SIGMA2]);
-#pragma omp atomic
-        done++;
-#ifdef _OPENMP
-        if (omp_get_thread_num() == 0)
-#endif
-        {
-            size_t d;
-#pragma omp atomic read
-            d = done;
-            if (opt->progress && opt->progress(opt->progress_ctx, d, total)) {
-#pragma omp atomic write
-                cancelled = 1;
-            }
-        }
+        if (opt->progress && opt->progress(opt->progress_ctx, total, total))
+            cancelled = 1;
     }
     if (cancelled) {
         free(g);
