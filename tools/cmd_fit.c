@@ -16,7 +16,8 @@
 static void help(void)
 {
     printf(
-        "usage: lugrefit fit DATA.csv [DATA2.csv ...] [options] [data flags]\n\n"
+        "usage: lugrefit fit DATA.csv [DATA2.csv ...] [options] [data flags]\n"
+        "       lugrefit fit --batch DIR -o OUTDIR [options] [data flags]\n\n"
         "Finds sigma0, sigma1, sigma2, Fc, Fs, vs minimising the sum of squared force\n"
         "residuals (SSR), with no start file needed. Several files share one parameter set.\n\n"
         "How: (1) ranges from the data (Fc and sigma2 from the sliding force against |v|);\n"
@@ -52,8 +53,27 @@ static void help(void)
         "                         surface-sigma1.png, surface-sigma2.png, surface-Fs-vs.png\n"
         "                         (linked from the report when both are given)\n"
         "%s\n"
+        "batch QA (every test of a folder, one parameter set each):\n"
+        "  --batch DIR            fit every DIR/NAME.csv on its own (with the options\n"
+        "                         above) and diagnose it; -o OUTDIR receives NAME.json (the\n"
+        "                         parameter set), NAME.diagnosis.json (diagnose --json),\n"
+        "                         summary.csv and summary.json, and the table is printed:\n"
+        "                         per device the parameters with their 95%% intervals, rms,\n"
+        "                         rms/noise, the diagnosis's verdict, and flags for devices\n"
+        "                         that stand out from the batch: a parameter beyond 5 robust\n"
+        "                         spreads (1.4826 MAD) of the batch's median and 3 of its own\n"
+        "                         standard errors, a worse fit or a noisier channel than the\n"
+        "                         batch's, a diagnosis that is not adequate.  Resumable: a\n"
+        "                         test whose outputs are there, from the same data and model,\n"
+        "                         is not fitted again.  Tests run in parallel (--threads N)\n"
+        "                         and across MPI ranks (mpirun -np N lugrefit fit --batch ...);\n"
+        "                         the outputs do not depend on either.  --json prints the\n"
+        "                         summary as JSON.\n"
+        "  --restart              fit every test again\n"
+        "  --no-diagnose          parameter sets only (no verdict; much faster)\n\n"
         "example:\n"
-        "  lugrefit fit datasets/friction-13kip.csv -o fits/friction-13kip.json\n\n"
+        "  lugrefit fit datasets/friction-13kip.csv -o fits/friction-13kip.json\n"
+        "  lugrefit fit --batch tests/ -o fits/ --threads 2\n\n"
         "exit codes: 0 ok, 64 usage, 65 bad data, 66 missing input, 70 the fit failed\n"
         "(no convergence, NaN), 73 output cannot be created\n",
         tool_data_flags_help);
@@ -252,6 +272,8 @@ int cmd_fit(int argc, char **argv)
     const char *files[MAXFILES], *model = NULL, *start = NULL, *out = NULL, *profile = NULL;
     const char *fixes[64], *bounds[64];
     const char *report = NULL, *plots = NULL; /* --report FIT.md, --plots DIR */
+    const char *batch = NULL;                 /* --batch DIR */
+    int restart = 0, diagnose = 1;
     size_t nfiles = 0, nfix = 0, nbounds = 0, f;
     int json = 0, i, r, rc = LF_OK;
     lf_error err = {0};
@@ -281,6 +303,7 @@ int cmd_fit(int argc, char **argv)
             (r = tool_flag_value(argc, argv, &i, "-o", &out)) != 0 ||
             (r = tool_flag_value(argc, argv, &i, "--report", &report)) != 0 || /* fit reports */
             (r = tool_flag_value(argc, argv, &i, "--plots", &plots)) != 0 ||
+            (r = tool_flag_value(argc, argv, &i, "--batch", &batch)) != 0 ||
             (r = tool_flag_value(argc, argv, &i, "--output", &out)) != 0) {
             if (r < 0)
                 return LF_EUSAGE;
@@ -320,13 +343,26 @@ int cmd_fit(int argc, char **argv)
             json = 1;
             continue;
         }
+        if (tool_flag(argv, i, "--restart") || tool_flag(argv, i, "--no-diagnose")) {
+            if (argv[i][2] == 'r')
+                restart = 1;
+            else
+                diagnose = 0;
+            continue;
+        }
         if (a[0] == '-' && a[1])
             return tool_usage_error("fit", "unknown option '%s'", a);
         if (nfiles >= MAXFILES)
             return tool_usage_error("fit", "at most %d data files", MAXFILES);
         files[nfiles++] = a;
     }
-    if (!nfiles)
+    if (batch && (nfiles || start || report || plots || profile))
+        return tool_usage_error("fit", "--batch DIR fits the folder's files one by one: give "
+                                       "no data file, --start, --report, --plots or --profile "
+                                       "with it");
+    if (!batch && (restart || !diagnose))
+        return tool_usage_error("fit", "--restart and --no-diagnose go with --batch DIR");
+    if (!nfiles && !batch)
         return tool_usage_error("fit", "no data file given");
     if (!(m = tool_model_alloc(model, &err))) {
         rc = tool_fail(&err);
@@ -338,6 +374,10 @@ int cmd_fit(int argc, char **argv)
     for (f = 0; f < nbounds; f++)
         if ((rc = parse_bounds(m, bounds[f], &opt)) != 0)
             goto done;
+    if (batch) {
+        rc = tool_fit_batch(batch, out, m, &opt, &df, json, restart, diagnose);
+        goto done;
+    }
     if (start) {
         if (!(ps0 = tool_params_read(start, &err))) {
             rc = tool_fail(&err);

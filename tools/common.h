@@ -142,6 +142,15 @@ void tool_mpi_abort(int code);
  * --batch); the others run on rank 0 alone. */
 int tool_mpi_aware(const char *cmd, int argc, char **argv);
 
+/* fit --batch DIR -o OUTDIR (tools/cmd_fit_batch.c): every test of dir fitted
+ * with model m and options fo (its start, progress and report fields are not
+ * used), diagnosed unless diagnose == 0, the summary printed (JSON when json);
+ * returns the exit code. */
+struct lf_fit_options;
+int tool_fit_batch(const char *dir, const char *outdir, const lf_model *m,
+                   const struct lf_fit_options *fo, const tool_data_flags *df, int json,
+                   int restart, int diagnose);
+
 /* Monotonic clock [s]. */
 double tool_now(void);
 
