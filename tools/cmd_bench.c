@@ -19,6 +19,18 @@ static void help(void)
            "  jacobian_ns_per_sample         force and its six parameter sensitivities\n"
            "  linear_*                       the same four with --between linear (the\n"
            "                                 figures above use the default, smooth)\n"
+           "  batched_1t_ns_per_sample_per_set  the batched kernel on one thread: CPU time\n"
+           "                                 of the thread per sample and set (the same\n"
+           "                                 sets; linear_* too), beside the same sets\n"
+           "                                 replayed one by one (one_by_one_*)\n"
+           "  naive_ns_per_sample            a straightforward scalar replay (textbook\n"
+           "                                 loop, libm exp, linear model), same history\n"
+           "  grid_updates_per_second[_1t]   a surface over Fs x vs (the --sets grid\n"
+           "                                 points, smooth): sample updates per second,\n"
+           "                                 wall clock, on all threads and on one;\n"
+           "                                 grid_thread_speedup their ratio\n"
+           "  shared_ns_per_sample_per_set   a surface over sigma1 x sigma2 (every point\n"
+           "                                 shares one trajectory), one thread\n"
            "  fit_seconds                    lf_fit with no start file (grid + Ceres),\n"
            "                                 in-process; the whole-process figure comes\n"
            "                                 from tools/bench-fit-process.sh\n"
@@ -75,13 +87,24 @@ int cmd_bench(int argc, char **argv)
                "\"linear_replay_ns_per_sample\": %.4g, \"linear_ssr_ns_per_sample\": %.4g, "
                "\"linear_jacobian_ns_per_sample\": %.4g, "
                "\"batched_ns_per_sample_per_set\": %.4g, "
-               "\"linear_batched_ns_per_sample_per_set\": %.4g, \"fit_seconds\": %.4g, "
+               "\"linear_batched_ns_per_sample_per_set\": %.4g, "
+               "\"batched_1t_ns_per_sample_per_set\": %.4g, "
+               "\"linear_batched_1t_ns_per_sample_per_set\": %.4g, "
+               "\"one_by_one_ns_per_sample_per_set\": %.4g, "
+               "\"linear_one_by_one_ns_per_sample_per_set\": %.4g, \"naive_ns_per_sample\": %.4g, "
+               "\"grid_updates_per_second_1t\": %.4g, \"grid_updates_per_second\": %.4g, "
+               "\"grid_thread_speedup\": %.4g, \"shared_ns_per_sample_per_set\": %.4g, "
+               "\"fit_seconds\": %.4g, "
                "\"threads\": %d, \"samples\": %zu, \"repeats\": %zu, \"sets\": %zu}\n",
                r.replay_ns_per_sample, r.replay_ns_per_sample_q1, r.replay_ns_per_sample_q3,
                r.ssr_ns_per_sample, r.jacobian_ns_per_sample, r.linear_replay_ns_per_sample,
                r.linear_ssr_ns_per_sample, r.linear_jacobian_ns_per_sample,
                r.batched_ns_per_sample_per_set, r.linear_batched_ns_per_sample_per_set,
-               r.fit_seconds, r.threads, r.samples, r.repeats, r.sets);
+               r.batched_1t_ns_per_sample_per_set, r.linear_batched_1t_ns_per_sample_per_set,
+               r.one_by_one_ns_per_sample_per_set, r.linear_one_by_one_ns_per_sample_per_set,
+               r.naive_ns_per_sample, r.grid_updates_per_second_1t, r.grid_updates_per_second,
+               r.grid_thread_speedup, r.shared_ns_per_sample_per_set, r.fit_seconds, r.threads,
+               r.samples, r.repeats, r.sets);
     } else {
         printf("lugrefit bench: %zu-sample synthetic history, medians of %zu runs\n", r.samples,
                r.repeats);
@@ -98,6 +121,18 @@ int cmd_bench(int argc, char **argv)
                "threads)\n",
                r.batched_ns_per_sample_per_set, r.linear_batched_ns_per_sample_per_set, r.sets,
                r.threads);
+        printf("  batched, 1 thread %5.2f ns/s/set %8.2f ns/s/set   (CPU time; one by one: %.2f "
+               "and %.2f)\n",
+               r.batched_1t_ns_per_sample_per_set, r.linear_batched_1t_ns_per_sample_per_set,
+               r.one_by_one_ns_per_sample_per_set, r.linear_one_by_one_ns_per_sample_per_set);
+        printf("  straightforward scalar replay (libm exp, linear): %.2f ns/sample, %.1fx the "
+               "batched kernel\n",
+               r.naive_ns_per_sample, r.naive_ns_per_sample / r.linear_batched_1t_ns_per_sample_per_set);
+        printf("  surface Fs x vs: %.3g sample updates/s on 1 thread, %.3g on %d (x%.2f)\n",
+               r.grid_updates_per_second_1t, r.grid_updates_per_second, r.threads,
+               r.grid_thread_speedup);
+        printf("  surface sigma1 x sigma2 (one shared trajectory): %.3f ns/sample/set, 1 thread\n",
+               r.shared_ns_per_sample_per_set);
         if (r.fit_repeats)
             printf("  fit           %8.4f s  (no start file, grid + ceres; median of %zu, "
                    "in-process)\n",

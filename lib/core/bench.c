@@ -2,6 +2,7 @@
 #include "lugrefit/bench.h"
 
 #include <math.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
@@ -12,13 +13,53 @@
 #include "lugrefit/fit.h"
 #include "lugrefit/model.h"
 #include "lugrefit/replay.h"
+#include "lugrefit/scan.h"
 #include "lugrefit/synth.h"
+#include "lugrefit/threads.h"
 
 static double now_s(void)
 {
     struct timespec ts;
     clock_gettime(CLOCK_MONOTONIC, &ts);
     return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+static double thread_cpu_s(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+/* The straightforward scalar implementation of the linear replay's SSR: the
+ * textbook loop, libm's exp, no blocks, no SIMD (the comparison the
+ * kernel's figures are measured against). */
+static double naive_ssr(const double *p, const lf_history *h)
+{
+    double z = 0.0, r = h->f[0] - p[LF_P_SIGMA2] * h->v[0], ssr = r * r;
+    size_t i;
+    for (i = 1; i < h->n; i++) {
+        double v = h->v[i], dt = h->t[i] - h->t[i - 1], zdot = 0.0;
+        double g = p[LF_P_FC] + (p[LF_P_FS] - p[LF_P_FC]) * exp(-(v / p[LF_P_VS]) * (v / p[LF_P_VS]));
+        if (v != 0.0) {
+            double a = p[LF_P_SIGMA0] * fabs(v) / g, zss = v / a;
+            z = zss + (z - zss) * exp(-a * dt);
+            zdot = a * (zss - z);
+        }
+        r = h->f[i] - (p[LF_P_SIGMA0] * z + p[LF_P_SIGMA1] * zdot + p[LF_P_SIGMA2] * v);
+        ssr += r * r;
+    }
+    return ssr;
+}
+
+static void set_axis(lf_scan_axis *a, const char *name, double lo, double hi, size_t n, int lg)
+{
+    memset(a, 0, sizeof *a);
+    snprintf(a->name, sizeof a->name, "%s", name);
+    a->lo = lo;
+    a->hi = hi;
+    a->n = n;
+    a->log = lg;
 }
 
 static int cmp_double(const void *a, const void *b)
@@ -170,6 +211,122 @@ int lf_bench_run(const lf_bench_options *opt_in, lf_bench_result *res, lf_error 
                 : &res->batched_ns_per_sample_per_set) = T[reps / 2];
         }
         free(B);
+    }
+    /* the batched kernel on one thread (CPU time), the same sets one by one,
+     * and the straightforward implementation */
+    {
+        size_t reps = opt.repeats / 20 + 3 < opt.repeats ? opt.repeats / 20 + 3 : opt.repeats, b;
+        double *B = malloc(opt.sets * sizeof *B), *T2 = malloc(reps * sizeof *T2);
+        lf_history hl = *h;
+        lf_replay_options ro;
+        if (!B || !T2) {
+            free(B);
+            free(T2);
+            rc = lf_error_set(err, LF_EINTERNAL, "out of memory");
+            goto done;
+        }
+        lf_replay_default_options(&ro);
+        ro.threads = 1;
+        hl.between = LF_BETWEEN_LINEAR;
+        for (b = 0; b < 2; b++) {
+            const lf_history *hb = b ? &hl : h;
+            for (k = 0; k < reps; k++) {
+                double t0 = thread_cpu_s(), s;
+                if ((rc = lf_replay_ssr_batch_opt(m, P, opt.sets, hb, &ro, B, err)) != LF_OK)
+                    break;
+                T[k] = (thread_cpu_s() - t0) / ((double)n * (double)opt.sets) * 1e9;
+                t0 = thread_cpu_s();
+                for (j = 0; j < opt.sets && rc == LF_OK; j++) {
+                    rc = lf_replay_ssr(m, P + j * LF_P_NBASE, hb, &s, NULL, err);
+                    sink += s;
+                }
+                T2[k] = (thread_cpu_s() - t0) / ((double)n * (double)opt.sets) * 1e9;
+                sink += B[0];
+            }
+            if (rc != LF_OK)
+                break;
+            qsort(T, reps, sizeof *T, cmp_double);
+            qsort(T2, reps, sizeof *T2, cmp_double);
+            *(b ? &res->linear_batched_1t_ns_per_sample_per_set
+                : &res->batched_1t_ns_per_sample_per_set) = T[reps / 2];
+            *(b ? &res->linear_one_by_one_ns_per_sample_per_set
+                : &res->one_by_one_ns_per_sample_per_set) = T2[reps / 2];
+        }
+        for (k = 0; k < reps && rc == LF_OK; k++) {
+            double t0 = thread_cpu_s(), s = naive_ssr(p13, &hl), sk;
+            T[k] = (thread_cpu_s() - t0) / (double)n * 1e9;
+            sink += s;
+            /* the textbook loop and the kernel agree (a check of both) */
+            if ((rc = lf_replay_ssr(m, p13, &hl, &sk, NULL, err)) == LF_OK && !(fabs(s - sk) <= 1e-9 * sk))
+                rc = lf_error_set(err, LF_EINTERNAL, "benchmark: the straightforward replay "
+                                                     "disagrees with the kernel (%.17g, %.17g)",
+                                  s, sk);
+        }
+        if (rc == LF_OK) {
+            qsort(T, reps, sizeof *T, cmp_double);
+            res->naive_ns_per_sample = T[reps / 2];
+        }
+        free(B);
+        free(T2);
+        if (rc != LF_OK)
+            goto done;
+    }
+    /* a surface: Fs x vs, on one thread and on all; and sigma1 x sigma2 */
+    {
+        lf_scan_axis ax[2];
+        lf_scan_result *sr = NULL;
+        lf_scan_options so2;
+        size_t reps = opt.repeats / 40 + 3 < opt.repeats ? opt.repeats / 40 + 3 : opt.repeats;
+        size_t q, side = 2;
+        int t, nt = lf_threads_max();
+        double tw[2] = {0, 0};
+        while (side * side < opt.sets)
+            side++;
+        for (t = 0; t < 2 && rc == LF_OK; t++) {
+            set_axis(&ax[0], "Fs", 0.95 * p13[LF_P_FS], 1.10 * p13[LF_P_FS], side, 0);
+            set_axis(&ax[1], "vs", 0.5 * p13[LF_P_VS], 2.0 * p13[LF_P_VS], side, 1);
+            if (!(sr = lf_scan_result_alloc(m, p13, ax, 2, err))) {
+                rc = err ? err->status : LF_EINTERNAL;
+                break;
+            }
+            lf_scan_default_options(&so2);
+            so2.threads = t ? nt : 1;
+            for (q = 0; q < reps && rc == LF_OK; q++) {
+                double t0 = now_s();
+                rc = lf_scan_evaluate(sr, h, &so2, err);
+                T[q] = now_s() - t0;
+            }
+            qsort(T, reps, sizeof *T, cmp_double);
+            tw[t] = T[reps / 2];
+            if (rc == LF_OK)
+                sink += sr->minima ? sr->minima[0].ssr : 0.0;
+            lf_scan_result_free(sr);
+            sr = NULL;
+        }
+        if (rc != LF_OK)
+            goto done;
+        res->grid_updates_per_second_1t = (double)n * (double)(side * side) / tw[0];
+        res->grid_updates_per_second = (double)n * (double)(side * side) / tw[1];
+        res->grid_thread_speedup = tw[0] / tw[1];
+        /* sigma1 x sigma2: every grid point shares one trajectory */
+        set_axis(&ax[0], "sigma1", 0.0, 4.0 * p13[LF_P_SIGMA1], side, 0);
+        set_axis(&ax[1], "sigma2", 0.8 * p13[LF_P_SIGMA2], 1.2 * p13[LF_P_SIGMA2], side, 0);
+        if (!(sr = lf_scan_result_alloc(m, p13, ax, 2, err))) {
+            rc = err ? err->status : LF_EINTERNAL;
+            goto done;
+        }
+        lf_scan_default_options(&so2);
+        so2.threads = 1;
+        for (q = 0; q < reps && rc == LF_OK; q++) {
+            double t0 = thread_cpu_s();
+            rc = lf_scan_evaluate(sr, h, &so2, err);
+            T[q] = (thread_cpu_s() - t0) / ((double)n * (double)(side * side)) * 1e9;
+        }
+        lf_scan_result_free(sr);
+        if (rc != LF_OK)
+            goto done;
+        qsort(T, reps, sizeof *T, cmp_double);
+        res->shared_ns_per_sample_per_set = T[reps / 2];
     }
     /* a whole fit with no start file */
     if (opt.fit_repeats > 0) {

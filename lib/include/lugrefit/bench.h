@@ -40,6 +40,22 @@ typedef struct lf_bench_result {
     double linear_batched_ns_per_sample_per_set;
     double fit_seconds;                   /* lf_fit with no start (grid + ceres), median */
     size_t fit_repeats;
+    /* The batched kernel on one thread: the CPU time of that thread per
+     * sample and set (a loaded machine moves it less than the wall time),
+     * smooth and linear; the same sets replayed one by one (lf_replay_ssr);
+     * and a straightforward scalar implementation of the linear replay (the
+     * textbook loop with libm's exp, no blocks, no SIMD) on the same
+     * history, its SSR checked against the kernel's: */
+    double batched_1t_ns_per_sample_per_set, linear_batched_1t_ns_per_sample_per_set;
+    double one_by_one_ns_per_sample_per_set, linear_one_by_one_ns_per_sample_per_set;
+    double naive_ns_per_sample;
+    /* A surface: the grid scan of lf_scan_evaluate over Fs x vs (sets x 1
+     * grid points, smooth), wall time, on one thread and on `threads`:
+     * sample updates per second, and the speed-up; and a grid over sigma1 x
+     * sigma2 (sets points sharing one trajectory) per sample and set: */
+    double grid_updates_per_second_1t, grid_updates_per_second;
+    double grid_thread_speedup;
+    double shared_ns_per_sample_per_set;
 } lf_bench_result;
 
 /* Runs the benchmarks.  opt may be NULL (defaults).  Returns LF_OK, or
