@@ -10,8 +10,9 @@
 #include <time.h>
 
 #include "lugrefit/replay.h"
+#include "lugrefit/threads.h"
 
-#define SCAN_DEFAULT_CHUNK 4096
+#define SCAN_DEFAULT_CHUNK 8192
 
 /* ---------------------------------------------------------------- axes */
 
@@ -596,7 +597,7 @@ int lf_scan_evaluate_range(const lf_scan_result *r, const lf_history *h, size_t 
                            lf_error *err)
 {
     lf_replay_options ro;
-    size_t np, part, done, k;
+    size_t np, part, done;
     double *P;
     int rc = LF_OK;
     if (!r || !h || (!out && count))
@@ -617,8 +618,12 @@ int lf_scan_evaluate_range(const lf_scan_result *r, const lf_history *h, size_t 
         return lf_error_set(err, LF_EINTERNAL, "out of memory while scanning");
     for (done = 0; done < count && rc == LF_OK; done += part) {
         size_t cnt = count - done < part ? count - done : part;
-        for (k = 0; k < cnt; k++)
-            cell_point(r, lf_scan_cell_of(r, first + done + k), P + k * np);
+        const int nt = ro.threads > 0 ? ro.threads : lf_threads_max();
+        long q;
+#pragma omp parallel for schedule(static) num_threads(nt) if (cnt > 4096)
+        for (q = 0; q < (long)cnt; q++)
+            cell_point(r, lf_scan_cell_of(r, first + done + (size_t)q), P + (size_t)q * np);
+        (void)nt;
         rc = lf_replay_ssr_batch_opt(r->model, P, cnt, h, &ro, out + done, err);
     }
     free(P);

@@ -38,17 +38,26 @@ static int nthreads_of(const lf_replay_options *o, size_t tasks)
     return nt;
 }
 
-/* Packs P's valid rows (by index) into *idx; returns their number, or
- * (size_t)-1 when memory runs out. */
-static size_t valid_sets(const lf_model *m, const double *P, size_t nsets, size_t **idx)
+/* Packs P's valid rows (by index) into *idx (the checks in parallel, nt
+ * threads); returns their number, or (size_t)-1 when memory runs out. */
+static size_t valid_sets(const lf_model *m, const double *P, size_t nsets, int nt, size_t **idx)
 {
+    unsigned char *ok = malloc(nsets ? nsets : 1);
     size_t k, nv = 0;
+    long q;
     *idx = malloc((nsets ? nsets : 1) * sizeof **idx);
-    if (!*idx)
+    if (!*idx || !ok) {
+        free(ok);
         return (size_t)-1;
+    }
+#pragma omp parallel for schedule(static) num_threads(nt) if (nsets > 4096)
+    for (q = 0; q < (long)nsets; q++)
+        ok[q] = lf_model_check(m, P + (size_t)q * m->np, NULL) == LF_OK;
+    (void)nt;
     for (k = 0; k < nsets; k++)
-        if (lf_model_check(m, P + k * m->np, NULL) == LF_OK)
+        if (ok[k])
             (*idx)[nv++] = k;
+    free(ok);
     return nv;
 }
 
@@ -63,61 +72,37 @@ static size_t group_rows(const lf_model *m, const double *P, const size_t *idx, 
     return cnt;
 }
 
-/* The order of sets by the parameters their trajectory depends on (σ0, Fc,
- * Fs, vs), ties by position: sets that differ only in σ1, σ2 end up side
- * by side. */
-typedef struct set_key {
-    double k[4];
-    size_t idx;
-} set_key;
-
-static int cmp_key(const void *pa, const void *pb)
+/* The runs of consecutive valid sets (by index into P) that share a
+ * trajectory — the same σ0, Fc, Fs and vs, differing only in σ1, σ2 (a
+ * scan puts those axes innermost, so its chunks come in such runs) — at
+ * least LF_SHARE_MIN long: *shared gets their sets in run order, runs[r]
+ * the start of run r (runs[nruns] = the end); the others go to *rest. */
+static int same_traj(const double *a, const double *b)
 {
-    const set_key *a = pa, *b = pb;
-    int q;
-    for (q = 0; q < 4; q++)
-        if (a->k[q] != b->k[q])
-            return a->k[q] < b->k[q] ? -1 : 1;
-    return (a->idx > b->idx) - (a->idx < b->idx);
+    return a[LF_P_SIGMA0] == b[LF_P_SIGMA0] && a[LF_P_FC] == b[LF_P_FC] &&
+           a[LF_P_FS] == b[LF_P_FS] && a[LF_P_VS] == b[LF_P_VS];
 }
 
-/* The runs of valid sets (by index into P) that share a trajectory, at
- * least LF_SHARE_MIN long: *shared gets their sets in run order, runs[r]
- * the start of run r (runs[nruns] = the end); the others go to *rest.
- * Returns 0, or -1 when memory runs out. */
-static int share_runs(const lf_model *m, const double *P, const size_t *idx, size_t nv,
-                      size_t *shared, size_t *runs, size_t *nruns, size_t *rest, size_t *nrest)
+static void share_runs(const lf_model *m, const double *P, const size_t *idx, size_t nv,
+                       size_t *shared, size_t *runs, size_t *nruns, size_t *rest, size_t *nrest)
 {
-    set_key *K = malloc((nv ? nv : 1) * sizeof *K);
     size_t i, j, ns = 0, nr = 0, nq = 0;
-    if (!K)
-        return -1;
-    for (i = 0; i < nv; i++) {
-        const double *p = P + idx[i] * m->np;
-        K[i].k[0] = p[LF_P_SIGMA0];
-        K[i].k[1] = p[LF_P_FC];
-        K[i].k[2] = p[LF_P_FS];
-        K[i].k[3] = p[LF_P_VS];
-        K[i].idx = idx[i];
-    }
-    qsort(K, nv, sizeof *K, cmp_key);
     for (i = 0; i < nv; i = j) {
-        for (j = i + 1; j < nv && memcmp(K[j].k, K[i].k, sizeof K[i].k) == 0; j++)
+        const double *pi = P + idx[i] * m->np;
+        for (j = i + 1; j < nv && same_traj(pi, P + idx[j] * m->np); j++)
             ;
         if (j - i >= LF_SHARE_MIN) {
             runs[nr++] = ns;
             for (; i < j; i++)
-                shared[ns++] = K[i].idx;
+                shared[ns++] = idx[i];
         } else {
             for (; i < j; i++)
-                rest[nq++] = K[i].idx;
+                rest[nq++] = idx[i];
         }
     }
     runs[nr] = ns;
     *nruns = nr;
     *nrest = nq;
-    free(K);
-    return 0;
 }
 
 /* One run of sets sharing a trajectory: one replay for z and w, then every
@@ -166,7 +151,7 @@ int lf_replay_ssr_batch_opt(const lf_model *m, const double *P, size_t nsets,
     lf_replay_resolve(h, opt, &rm);
     for (k = 0; k < nsets; k++)
         ssr[k] = NAN;
-    if ((nv = valid_sets(m, P, nsets, &idx)) == (size_t)-1)
+    if ((nv = valid_sets(m, P, nsets, nthreads_of(opt, nsets), &idx)) == (size_t)-1)
         return lf_error_set(err, LF_EINTERNAL, "out of memory");
     if (m->n_effects) {
         nt = nthreads_of(opt, nv);
@@ -181,14 +166,14 @@ int lf_replay_ssr_batch_opt(const lf_model *m, const double *P, size_t nsets,
     shared = malloc((nv + 1) * sizeof *shared);
     runs = malloc((nv + 1) * sizeof *runs);
     rest = malloc((nv + 1) * sizeof *rest);
-    if (!shared || !runs || !rest ||
-        share_runs(m, P, idx, nv, shared, runs, &nruns, rest, &nrest) != 0) {
+    if (!shared || !runs || !rest) {
         free(idx);
         free(shared);
         free(runs);
         free(rest);
         return lf_error_set(err, LF_EINTERNAL, "out of memory");
     }
+    share_runs(m, P, idx, nv, shared, runs, &nruns, rest, &nrest);
     ngroups = (nrest + LF_LANES - 1) / LF_LANES;
     nt = nthreads_of(opt, ngroups + nruns);
 #pragma omp parallel for schedule(dynamic, 1) num_threads(nt)
@@ -221,6 +206,7 @@ int lf_replay_ssr_batch_opt(const lf_model *m, const double *P, size_t nsets,
         for (l = 0; l < cnt; l++)
             ssr[rest[(size_t)g * LF_LANES + l]] = s[l];
     }
+    (void)nt; /* unused without OpenMP */
     free(idx);
     free(shared);
     free(runs);
@@ -251,7 +237,7 @@ int lf_replay_vp_sums_batch(const lf_model *m, const double *P, size_t nsets,
     lf_replay_resolve(h, opt, &rm);
     for (k = 0; k < 6 * nsets; k++)
         sums[k] = NAN;
-    if ((nv = valid_sets(m, P, nsets, &idx)) == (size_t)-1)
+    if ((nv = valid_sets(m, P, nsets, nthreads_of(opt, nsets), &idx)) == (size_t)-1)
         return lf_error_set(err, LF_EINTERNAL, "out of memory");
     ngroups = (nv + LF_LANES - 1) / LF_LANES;
     nt = nthreads_of(opt, ngroups);
@@ -281,6 +267,7 @@ int lf_replay_vp_sums_batch(const lf_model *m, const double *P, size_t nsets,
         for (l = 0; l < cnt; l++)
             memcpy(sums + 6 * idx[(size_t)g * LF_LANES + l], S + 6 * l, 6 * sizeof *S);
     }
+    (void)nt;
     free(idx);
     return LF_OK;
 }

@@ -25,7 +25,9 @@
 
 /* No lf_vd crosses a call (everything is inlined), so the warning that
  * passing one by value would depend on the target does not apply. */
-#if defined(__GNUC__) && !defined(__clang__)
+#if defined(__clang__)
+#pragma clang diagnostic ignored "-Wpsabi"
+#elif defined(__GNUC__)
 #pragma GCC diagnostic ignored "-Wpsabi"
 #endif
 

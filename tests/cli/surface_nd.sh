@@ -105,7 +105,7 @@ expect_exit 64 "--threads 0 is refused" "$BIN" surface d.csv --params "$PARAMS" 
 check "... saying what it wants" grep -q "whole number of threads" err.txt
 
 # the checkpoint: interrupt a scan in the middle (Ctrl-C), resume it
-VBIG="--vary sigma0=8e8:3e9:14:log --vary Fs=56000:68000:12 --vary vs=1.5e-3:6e-3:12:log --vary Fc=50000:56000:8"
+VBIG="--vary sigma0=8e8:3e9:16:log --vary Fs=56000:68000:14 --vary vs=1.5e-3:6e-3:14:log --vary Fc=50000:56000:10"
 "$BIN" surface d.csv --params "$PARAMS" $VBIG --threads 1 -o big.csv --quiet >/dev/null 2>int.err &
 pid=$!
 for _ in $(seq 1 600); do # wait for some grid points in the checkpoint (header + data)
@@ -121,7 +121,7 @@ check "... saying where the points are kept" grep -q "kept in big.csv.partial: r
 check "... no CSV yet, nothing temporary" sh -c '! test -e big.csv && ! ls | grep -q "\.tmp"'
 check "the checkpoint is there" test -s big.csv.partial
 expect_exit 0 "the same command resumes" "$BIN" surface d.csv --params "$PARAMS" $VBIG -o big.csv
-check "... saying so" grep -q "resuming from big.csv.partial: [0-9]* of 16128 grid points already done" err.txt
+check "... saying so" grep -q "resuming from big.csv.partial: [0-9]* of 31360 grid points already done" err.txt
 cp out.txt resumed.txt
 check "... and removes the checkpoint once done" test ! -e big.csv.partial
 expect_exit 0 "an uninterrupted run" "$BIN" surface d.csv --params "$PARAMS" $VBIG -o whole.csv --quiet

@@ -189,7 +189,7 @@ typedef int (*lf_scan_progress_fn)(void *ctx, size_t done, size_t total);
 
 typedef struct lf_scan_options {
     size_t chunk;                 /* parameter sets per batched replay call
-                                     (0 = default: 4096, rounded to whole
+                                     (0 = default: 8192, rounded to whole
                                      blocks of shared trajectories) */
     lf_scan_progress_fn progress; /* may be NULL */
     void *progress_ctx;           /* passed to progress */
