@@ -380,6 +380,10 @@ int tool_fit_batch(const char *dir, const char *outdir, const lf_model *m,
         if (!items[k].csv || !items[k].out_p || !items[k].out_d) {
             lf_error_set(&err, LF_EINTERNAL, "out of memory");
             rc = tool_fail(&err);
+        } else if (strcmp(stem, "summary") == 0) {
+            rc = tool_usage_error("fit", "%s: a test named summary.csv would be written over by "
+                                         "the batch's summary.json; rename it",
+                                  items[k].csv);
         } else if (rank == 0 && (tool_same_file(items[k].csv, items[k].out_p) ||
                                  tool_same_file(items[k].csv, items[k].out_d))) {
             rc = tool_usage_error("fit", "%s would be written over the test %s", items[k].out_p,
