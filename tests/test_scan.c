@@ -711,6 +711,234 @@ static void test_csv_and_png(void **state)
     lf_model_free(m);
 }
 
+/* ---------------------------------------------------------- N-D grids */
+
+/* A 3- to 5-D result over (a selection of) sigma0, sigma1, sigma2, Fs, vs. */
+static lf_scan_result *nd_result(size_t nd, const size_t *shape)
+{
+    static const char *const names[5] = {"sigma0", "sigma1", "sigma2", "Fs", "vs"};
+    static const double lo[5] = {1e9, 0.0, 1.5e5, 5.5e4, 1e-3}, hi[5] = {2e9, 4e5, 2e5, 7e4, 1e-2};
+    lf_model *m = lugre();
+    lf_scan_axis ax[5];
+    lf_scan_result *r;
+    size_t k;
+    memset(ax, 0, sizeof ax);
+    for (k = 0; k < nd; k++) {
+        strcpy(ax[k].name, names[k]);
+        ax[k].lo = lo[k];
+        ax[k].hi = hi[k];
+        ax[k].n = shape[k];
+    }
+    r = lf_scan_result_alloc(m, TRUTH, ax, nd, NULL);
+    assert_non_null(r);
+    lf_model_free(m);
+    return r;
+}
+
+/* the brute-force local minima of a grid of distinct values: cells none
+ * of whose 3^nd − 1 neighbours is smaller */
+static size_t brute_minima(const lf_scan_result *r, size_t *cells)
+{
+    size_t c, nm = 0, nb = 1, d;
+    for (d = 0; d < r->ndim; d++)
+        nb *= 3;
+    for (c = 0; c < r->ncell; c++) {
+        size_t idx[5], o;
+        int min = !isnan(r->ssr[c]);
+        lf_scan_cell_index(r, c, idx);
+        for (o = 0; o < nb && min; o++) {
+            size_t oo = o, cell = 0;
+            int ok = 1;
+            for (d = 0; d < r->ndim; d++) {
+                long q = (long)idx[d] + (long)(oo % 3) - 1;
+                oo /= 3;
+                if (q < 0 || q >= (long)r->shape[d])
+                    ok = 0;
+                cell = cell * r->shape[d] + (size_t)(q < 0 ? 0 : q);
+            }
+            if (ok && cell != c && !isnan(r->ssr[cell]) && r->ssr[cell] < r->ssr[c])
+                min = 0;
+        }
+        if (min)
+            cells[nm++] = c;
+    }
+    return nm;
+}
+
+static void test_nd_minima_and_projections(void **state)
+{
+    static const size_t shapes[3][5] = {{5, 4, 6}, {3, 4, 3, 5}, {3, 3, 4, 3, 4}};
+    size_t t;
+    unsigned long long seed = 12345;
+    (void)state;
+    for (t = 0; t < 3; t++) {
+        lf_scan_result *r = nd_result(t + 3, shapes[t]);
+        size_t c, k, nbr, *cells = malloc(r->ncell * sizeof *cells), a, b;
+        for (c = 0; c < r->ncell; c++) { /* distinct values, a few NaN */
+            seed = seed * 6364136223846793005ull + 1442695040888963407ull;
+            r->ssr[c] = (double)(seed >> 11) / 9007199254740992.0 + (double)c * 1e-12;
+            if (c % 37 == 5)
+                r->ssr[c] = NAN;
+        }
+        assert_int_equal(lf_scan_result_minima(r, NULL), LF_OK);
+        nbr = brute_minima(r, cells);
+        assert_int_equal(r->n_minima, nbr);
+        for (k = 0; k < r->n_minima; k++) {
+            int found = 0;
+            for (c = 0; c < nbr; c++)
+                found |= cells[c] == r->minima[k].cell;
+            assert_true(found);
+            assert_true(r->ssr[r->minima[k].cell] == r->minima[k].ssr);
+            if (k)
+                assert_true(r->minima[k - 1].ssr <= r->minima[k].ssr);
+        }
+        /* projections: the minimum over the hidden axes, and where it is */
+        for (a = 0; a < r->ndim; a++)
+            for (b = a; b < r->ndim; b++) {
+                lf_scan_result *p = lf_scan_project(r, a, b == a ? -1 : (int)b, NULL);
+                size_t q;
+                assert_non_null(p);
+                for (q = 0; q < p->ncell; q++) {
+                    double best = NAN;
+                    for (c = 0; c < r->ncell; c++) {
+                        size_t idx[5], o;
+                        lf_scan_cell_index(r, c, idx);
+                        o = b == a ? idx[a] : idx[a] * r->shape[b] + idx[b];
+                        if (o == q && !isnan(r->ssr[c]) && (isnan(best) || r->ssr[c] < best))
+                            best = r->ssr[c];
+                    }
+                    assert_true(p->ssr[q] == best);
+                    assert_true(r->ssr[p->argmin[q]] == best);
+                }
+                assert_true(p->n_minima >= 1);
+                lf_scan_result_free(p);
+            }
+        free(cells);
+        lf_scan_result_free(r);
+    }
+}
+
+static void test_nd_plateau_counted_once(void **state)
+{
+    const size_t shape[3] = {5, 5, 5};
+    lf_scan_result *r = nd_result(3, shape);
+    size_t c;
+    (void)state;
+    for (c = 0; c < r->ncell; c++) {
+        size_t idx[3];
+        lf_scan_cell_index(r, c, idx);
+        r->ssr[c] = (double)(idx[0] * idx[0] + idx[1] + idx[2]) + 1.0;
+        if (idx[0] >= 1 && idx[0] <= 3 && idx[1] == 2 && idx[2] == 2)
+            r->ssr[c] = 0.5; /* a plateau of three cells inside the grid */
+    }
+    assert_int_equal(lf_scan_result_minima(r, NULL), LF_OK);
+    assert_int_equal(r->n_minima, 2);
+    assert_true(r->minima[0].ssr == 0.5);
+    assert_int_equal(r->minima[0].cells, 3);
+    assert_false(r->minima[0].on_edge);
+    assert_int_equal(r->minima[0].idx[0], 2); /* the plateau's middle cell */
+    assert_true(r->minima[1].on_edge);        /* the corner (0, 0, 0) */
+    assert_int_equal(r->minima[1].cell, 0);
+    lf_scan_result_free(r);
+}
+
+/* The evaluation order puts sigma1 and sigma2 innermost; any split of it
+ * into ranges, stored, gives lf_scan_evaluate's grid bit for bit. */
+static void test_ranges_and_order(void **state)
+{
+    const size_t shape[4] = {3, 4, 3, 4};
+    lf_history *h = synthetic_history(4.0);
+    lf_scan_result *r = nd_result(4, shape), *r2 = nd_result(4, shape);
+    unsigned char *seen = calloc(r->ncell, 1);
+    size_t e, first, cnt;
+    double *buf = malloc(r->ncell * sizeof *buf);
+    (void)state;
+    for (e = 0; e < r->ncell; e++) {
+        size_t c = lf_scan_cell_of(r, e);
+        assert_true(c < r->ncell);
+        assert_false(seen[c]);
+        seen[c] = 1;
+    }
+    /* the fastest axes of the order are sigma1 and sigma2 (axes 1 and 2) */
+    assert_int_equal(r->order[2], 1);
+    assert_int_equal(r->order[3], 2);
+    assert_int_equal(lf_scan_chunk(r, NULL) % (4 * 3), 0);
+    assert_int_equal(lf_scan_evaluate(r, h, NULL, NULL), LF_OK);
+    for (first = 0; first < r2->ncell; first += cnt) {
+        cnt = 1 + first % 17;
+        if (cnt > r2->ncell - first)
+            cnt = r2->ncell - first;
+        assert_int_equal(lf_scan_evaluate_range(r2, h, first, cnt, NULL, buf, NULL), LF_OK);
+        lf_scan_result_store(r2, first, cnt, buf);
+    }
+    assert_int_equal(lf_scan_finish(r2, h, NULL), LF_OK);
+    assert_memory_equal(r->ssr, r2->ssr, r->ncell * sizeof *r->ssr);
+    assert_int_equal(r->n_minima, r2->n_minima);
+    free(seen);
+    free(buf);
+    lf_scan_result_free(r);
+    lf_scan_result_free(r2);
+    lf_history_free(h);
+}
+
+static void test_checkpoint_resume(void **state)
+{
+    const size_t shape[3] = {4, 3, 5};
+    lf_history *h = synthetic_history(3.0);
+    lf_scan_result *r = nd_result(3, shape), *r2 = nd_result(3, shape), *r3;
+    const char *dir = tu_tmpdir();
+    char *path = join(dir, "ck.partial");
+    lf_scan_checkpoint *ck;
+    size_t done = 99, half;
+    double *buf = malloc(r->ncell * sizeof *buf);
+    lf_error err;
+    FILE *fp;
+    (void)state;
+    assert_int_equal(lf_scan_evaluate(r, h, NULL, NULL), LF_OK);
+    /* a first run stops half-way, with half a value at the end */
+    ck = lf_scan_checkpoint_open(path, r2, h, 0, &done, NULL);
+    assert_non_null(ck);
+    assert_int_equal(done, 0);
+    half = r->ncell / 2;
+    assert_int_equal(lf_scan_evaluate_range(r2, h, 0, half, NULL, buf, NULL), LF_OK);
+    assert_int_equal(lf_scan_checkpoint_append(ck, buf, half, NULL), LF_OK);
+    lf_scan_checkpoint_close(ck, 0);
+    fp = fopen(path, "ab");
+    fwrite("abc", 1, 3, fp);
+    fclose(fp);
+    /* the second resumes from it */
+    lf_scan_result_free(r2);
+    r2 = nd_result(3, shape);
+    ck = lf_scan_checkpoint_open(path, r2, h, 0, &done, NULL);
+    assert_non_null(ck);
+    assert_int_equal(done, half);
+    assert_int_equal(lf_scan_evaluate_range(r2, h, half, r->ncell - half, NULL, buf, NULL),
+                     LF_OK);
+    lf_scan_result_store(r2, half, r->ncell - half, buf);
+    assert_int_equal(lf_scan_checkpoint_append(ck, buf, r->ncell - half, NULL), LF_OK);
+    lf_scan_checkpoint_close(ck, 0);
+    assert_int_equal(lf_scan_finish(r2, h, NULL), LF_OK);
+    assert_memory_equal(r->ssr, r2->ssr, r->ncell * sizeof *r->ssr);
+    /* another scan (another held value) is refused; --restart replaces it */
+    r3 = nd_result(3, shape);
+    r3->base[LF_P_FC] *= 1.01;
+    lf_error_clear(&err);
+    assert_null(lf_scan_checkpoint_open(path, r3, h, 0, &done, &err));
+    assert_int_equal(err.status, LF_EUSAGE);
+    assert_non_null(strstr(err.msg, "another scan"));
+    ck = lf_scan_checkpoint_open(path, r3, h, 1, &done, NULL);
+    assert_non_null(ck);
+    assert_int_equal(done, 0);
+    lf_scan_checkpoint_close(ck, 1);
+    assert_int_equal(access(path, F_OK), -1);
+    free(buf);
+    free(path);
+    lf_scan_result_free(r);
+    lf_scan_result_free(r2);
+    lf_scan_result_free(r3);
+    lf_history_free(h);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -726,6 +954,10 @@ int main(void)
         cmocka_unit_test(test_no_force_and_invalid_grid),
         cmocka_unit_test(test_map_of_hand_grid),
         cmocka_unit_test(test_csv_and_png),
+        cmocka_unit_test(test_nd_minima_and_projections),
+        cmocka_unit_test(test_nd_plateau_counted_once),
+        cmocka_unit_test(test_ranges_and_order),
+        cmocka_unit_test(test_checkpoint_resume),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -40,8 +40,8 @@ run() {
     mw=$(printf '%s\n' "${w[@]}" | sort -g | awk '{ a[NR] = $1 } END { print a[int((NR + 1) / 2)] }')
     mc=$(printf '%s\n' "${c[@]}" | sort -g | awk '{ a[NR] = $1 } END { print a[int((NR + 1) / 2)] }')
     printf '%-44s wall %8.2f s  cpu %8.2f s  %7.3f wall-ns  %7.3f cpu-ns /sample/set\n' "$label" \
-        "$mw" "$mc" "$(echo "$mw / ($N * $sets) * 1e9" | bc -l)" \
-        "$(echo "$mc / ($N * $sets) * 1e9" | bc -l)"
+        "$mw" "$mc" "$(echo "$mw * 1000000000 / ($N * $sets)" | bc -l)" \
+        "$(echo "$mc * 1000000000 / ($N * $sets)" | bc -l)"
 }
 
 echo "$N samples; machine: $(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | sed 's/^ //'), load $(cut -d' ' -f1-3 /proc/loadavg)"

@@ -60,7 +60,7 @@ static void help(void)
         "                         summary.csv and summary.json, and the table is printed:\n"
         "                         per device the parameters with their 95%% intervals, rms,\n"
         "                         rms/noise, the diagnosis's verdict, and flags for devices\n"
-        "                         that stand out from the batch: a parameter beyond 5 robust\n"
+        "                         that stand out from the batch: a parameter beyond 6 robust\n"
         "                         spreads (1.4826 MAD) of the batch's median and 3 of its own\n"
         "                         standard errors, a worse fit or a noisier channel than the\n"
         "                         batch's, a diagnosis that is not adequate.  Resumable: a\n"

@@ -21,7 +21,7 @@ void lf_batch_default_options(lf_batch_options *o)
 {
     if (!o)
         return;
-    o->z = 5.0;
+    o->z = 6.0;
     o->k = 3.0;
     o->min_devices = 8;
 }

@@ -16,7 +16,7 @@
  * batch's centre is the median of x and its spread s = 1.4826·MAD (the
  * standard deviation for a normal spread, robust to the outliers
  * themselves).  A device is flagged on that parameter when
- *     |x − median| > z·s              (default z = 5), and
+ *     |x − median| > z·s              (default z = 6), and
  *     |x − median| > k·se(x)          (default k = 3: beyond its own
  *                                      uncertainty, so a test too weak to
  *                                      pin the parameter is not flagged),
@@ -97,7 +97,7 @@ int lf_batch_file_sha256(const char *path, char hex[65], lf_error *err);
 void lf_batch_row_failed(const char *name, const char *message, lf_batch_row *row);
 
 typedef struct lf_batch_options {
-    double z;           /* robust z beyond which a device stands out, default 5 */
+    double z;           /* robust z beyond which a device stands out, default 6 */
     double k;           /* ... and its own standard errors beyond, default 3 */
     size_t min_devices; /* no statistics below this many fitted devices, default 8 */
 } lf_batch_options;
