@@ -2,6 +2,7 @@
  * Flags and printing only; the work is in lib/building. */
 #include <errno.h>
 #include <math.h>
+#include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -12,6 +13,7 @@
 #include "lugrefit/building.h"
 #include "lugrefit/device.h"
 #include "lugrefit/ground.h"
+#include "lugrefit/units.h"
 
 #define MAXDEV 64
 
@@ -21,6 +23,7 @@ static void help(void)
         "usage: lugrefit building [--ground FILE] [--structure S.json] [--device DEV.json ...]\n"
         "                         [--storeys 1,2] [--control none|passive|clipped|sliding|active]\n"
         "                         [--damper mfd|mr] [--voltage V] [--duration S] [--dt S]\n"
+        "                         [--clipped-rule thesis|dyke] [--control-dt S]\n"
         "                         [--json] [--plots DIR] [-o HISTORY.csv] [--convergence]\n"
         "       lugrefit building --study thesis [--ground FILE] [--json]\n\n"
         "A shear building shaken at its base, with friction devices (the 200 kN MFD of\n"
@@ -30,7 +33,7 @@ static void help(void)
         "displacement with the reductions, per device its peak force and stroke, the\n"
         "energy it absorbed and dissipated, and the energy balance of the run.\n\n"
         "The structure (default: the thesis's 3-storey building, section 5.2):\n"
-        "  --structure S.json  a lugrefit-structure/1 file: {\"storeys\": [{\"mass\": kg,\n"
+        "  --structure S.json  {\"format\": \"lugrefit-structure/1\", \"storeys\": [{\"mass\": kg,\n"
         "                     \"stiffness\": N/m, \"damping\": N.s/m}, ...]} bottom first, or\n"
         "                     full matrices {\"M\", \"K\", \"C\"}; \"damping\": {\"ratio\": 0.02}\n"
         "                     (Rayleigh on modes 1 and 2) or {\"stiffness_proportional\": b}\n\n"
@@ -59,6 +62,7 @@ static void help(void)
         "                     full voltage)\n"
         "  clipped            thesis 5.3.2: full voltage when the LQR force is larger than\n"
         "                     the device's and has the sign of its stroke velocity, else 0\n"
+        "                     (the thesis's rule: not Dyke et al.'s, see --clipped-rule)\n"
         "  sliding            thesis 5.3.3: clipped below the Stribeck velocity, outside it\n"
         "                     the sliding-mode voltage law (MFDs only)\n"
         "  active             ideal actuators at the devices' places applying the LQR force\n"
@@ -66,14 +70,19 @@ static void help(void)
         "  rule, Q = every drift / D^2, R = every device force / F^2:\n"
         "  --lqr-drift D      default 2mm    --lqr-force F   default 200kN\n"
         "  --lqr-velocity V   also weight the drift velocities 1/V^2 (default: not)\n"
-        "  --control-dt S     the controller's sampling step (default 0.005 s; a multiple\n"
-        "                     of --dt); the voltage is held in between\n"
+        "  --control-dt S     the controller's sampling step, a whole multiple of --dt\n"
+        "                     (default: the multiple of --dt nearest to 5 ms, 200 Hz); the\n"
+        "                     voltage (or force) is held in between\n"
+        "  --clipped-rule R   thesis (default): Vmax when |F_req| > |F| and sign(stroke\n"
+        "                     velocity) = sign(F_req); dyke: Dyke, Spencer, Sain & Carlson\n"
+        "                     (1996), Vmax when (F_req - F)*F > 0 (the device force's sign)\n"
         "  --sliding-eps E    the sliding law's gain (default 50 1/s)\n"
         "  --sliding-vhyst V  below it the clipped rule (default the device's vs)\n\n"
         "Integration: the structure is advanced exactly (matrix exponential) with the\n"
         "device forces and the ground acceleration held over each step; the devices by\n"
         "their own exact step (the replay's for the friction element).\n"
-        "  --dt S             default auto: 0.0025 s, 0.00125 s with an MR damper\n"
+        "  --dt S             default auto: 0.0025 s; 0.00125 s under clipped and sliding\n"
+        "                     control (their on/off decisions) and with an MR damper\n"
         "  --duration S       default 40 (free vibration after the record)\n"
         "  --convergence      run at dt and dt/2 and print how much every peak changes\n"
         "                     (the target: below 0.5 %%)\n\n"
@@ -86,10 +95,15 @@ static void help(void)
         "  --study thesis     every case of the thesis's Table 14 (one MFD at storey 1, two\n"
         "                     at storeys 1-2, two at storeys 1-3; passive, clipped,\n"
         "                     sliding), the MFD against the MR damper and the uncontrolled\n"
-        "                     building, beside the thesis's numbers, and why they differ\n"
+        "                     building, beside the thesis's numbers; the ideal LQR\n"
+        "                     actuators at the same places; the controls ranked per layout\n"
+        "                     beside the thesis's ranking; and why they differ (with the\n"
+        "                     sensitivity runs that support each reason)\n"
         "  --quiet            no notes on stderr\n\n"
-        "examples:\n"
-        "  lugrefit building --ground ../shared/datasets/ground-motions/elCentro.AT2\n"
+        "examples (elCentro.AT2: El Centro 1940 NS as a PEER .AT2 file, e.g. the one the\n"
+        "OpenSees examples ship; without --ground, the synthetic record):\n"
+        "  lugrefit building\n"
+        "  lugrefit building --ground elCentro.AT2 --plots out/building\n"
         "  lugrefit scale fits/thesis-table1-13kip.json --preset thesis-mfd200 -o mfd.json\n"
         "  lugrefit building --ground elCentro.AT2 --device mfd.json --storeys 1,2 \\\n"
         "      --control clipped --plots out/building\n"
@@ -204,7 +218,8 @@ int cmd_building(int argc, char **argv)
     lf_study *st = NULL;
     lf_error err = {0};
     double pga = -1.0;
-    int json = 0, quiet = 0, convergence = 0, rc = LF_OK, k;
+    int json = 0, quiet = 0, convergence = 0, rc = LF_OK, k, rule_given = 0;
+    int control_given = 0, storeys_given = 0, anchor_given = 0;
     char shipbuf[4096];
     lf_building_default_options(&opt);
     lf_ground_synthetic_default_options(&so);
@@ -245,16 +260,19 @@ int cmd_building(int argc, char **argv)
             if (f < 0)
                 return LF_EUSAGE;
             storeys_s = v;
+            storeys_given = 1;
         } else if (FLAG("--anchor")) {
             if (f < 0)
                 return LF_EUSAGE;
             if (strcmp(v, "storey") != 0 && strcmp(v, "ground") != 0)
                 return tool_usage_error("building", "--anchor '%s': storey or ground", v);
             anchor = v;
+            anchor_given = 1;
         } else if (FLAG("--control")) {
             if (f < 0)
                 return LF_EUSAGE;
             control_s = v;
+            control_given = 1;
         } else if (FLAG("--damper")) {
             if (f < 0)
                 return LF_EUSAGE;
@@ -279,8 +297,10 @@ int cmd_building(int argc, char **argv)
         } else if (FLAG("--control-dt")) {
             if (f < 0 || quantity("building", "--control-dt", v, LF_DIM_TIME, &opt.control_dt))
                 return LF_EUSAGE;
-            if (opt.control_dt < 0)
-                return tool_usage_error("building", "--control-dt must not be negative");
+            if (!(opt.control_dt > 0))
+                return tool_usage_error("building",
+                                        "--control-dt must be positive (to sample every "
+                                        "integration step, give the --dt value)");
         } else if (FLAG("--lqr-drift")) {
             if (f < 0 || quantity("building", "--lqr-drift", v, LF_DIM_LENGTH, &opt.lqr.drift_ref))
                 return LF_EUSAGE;
@@ -291,6 +311,12 @@ int cmd_building(int argc, char **argv)
         } else if (FLAG("--lqr-force")) {
             if (f < 0 || quantity("building", "--lqr-force", v, LF_DIM_FORCE, &opt.lqr.force_ref))
                 return LF_EUSAGE;
+        } else if (FLAG("--clipped-rule")) {
+            if (f < 0)
+                return LF_EUSAGE;
+            if (lf_clipped_rule_parse(v, &opt.clipped_rule, &err) != LF_OK)
+                return tool_usage_error("building", "--clipped-rule: %s", err.msg);
+            rule_given = 1;
         } else if (FLAG("--sliding-eps")) {
             char *end;
             if (f < 0)
@@ -312,9 +338,11 @@ int cmd_building(int argc, char **argv)
             unsigned long long sd;
             if (f < 0)
                 return LF_EUSAGE;
+            errno = 0;
             sd = strtoull(v, &end, 10);
-            if (*end || end == v)
-                return tool_usage_error("building", "--seed '%s': a whole number", v);
+            if (*end || end == v || !(*v >= '0' && *v <= '9') || errno == ERANGE)
+                return tool_usage_error("building", "--seed '%s': a whole number from 0 to %llu",
+                                        v, (unsigned long long)UINT64_MAX);
             so.seed = (uint64_t)sd;
         } else if (FLAG("--plots")) {
             if (f < 0)
@@ -337,6 +365,23 @@ int cmd_building(int argc, char **argv)
     }
     if (lf_control_parse(control_s, &opt.control, &err) != LF_OK)
         return tool_usage_error("building", "%s", err.msg);
+    if (opt.control_dt > 0 && !study && opt.control != LF_CONTROL_CLIPPED &&
+        opt.control != LF_CONTROL_SLIDING && opt.control != LF_CONTROL_ACTIVE)
+        return tool_usage_error("building",
+                                "--control-dt is the sampling step of clipped, sliding and "
+                                "active control; --control %s samples nothing",
+                                control_s);
+    if (rule_given && !study && opt.control != LF_CONTROL_CLIPPED &&
+        opt.control != LF_CONTROL_SLIDING)
+        return tool_usage_error("building",
+                                "--clipped-rule applies to --control clipped and sliding");
+    if (opt.voltage >= 0 && opt.control != LF_CONTROL_PASSIVE)
+        return tool_usage_error("building",
+                                "--voltage sets the passive devices' voltage; under --control "
+                                "%s %s",
+                                control_s,
+                                opt.control == LF_CONTROL_NONE ? "no device is installed"
+                                                               : "the controller sets it");
     if (parse_storeys(storeys_s, storeys, &nst) != 0)
         return tool_usage_error("building", "--storeys '%s': storey numbers from 1, e.g. 1,2",
                                 storeys_s);
@@ -351,6 +396,14 @@ int cmd_building(int argc, char **argv)
     if (study && (plots || csv || convergence))
         return tool_usage_error("building", "--study runs many cases: --plots, -o and "
                                             "--convergence apply to single runs");
+    if (study && (control_given || storeys_given || anchor_given || damper || opt.voltage >= 0))
+        return tool_usage_error("building",
+                                "--study thesis runs Table 14's own layouts and controls "
+                                "(storeys 1, 1-2, 1-3; passive at full voltage, clipped, "
+                                "sliding; the MFD and the MR damper): --control, --storeys, "
+                                "--anchor, --damper and --voltage apply to single runs");
+    if (study && ndevfile > 1)
+        return tool_usage_error("building", "--study takes one --device (the MFD)");
     /* inputs */
     if (ground) {
         if (!(g = lf_ground_read(ground, &err))) {
@@ -508,8 +561,15 @@ int cmd_building(int argc, char **argv)
             rc = LF_ECANTCREAT;
             goto done;
         }
-        snprintf(title, sizeof title, "%s, %s", lf_control_name(opt.control),
-                 ground ? "record" : "synthetic record");
+        {
+            const char *base = ground ? strrchr(ground, '/') : NULL;
+            if (ground)
+                snprintf(title, sizeof title, "%s, PGA %.3g g", base ? base + 1 : ground,
+                         g->pga / LF_G_MS2);
+            else
+                snprintf(title, sizeof title, "the synthetic record (seed %llu), PGA %.3g g",
+                         (unsigned long long)so.seed, g->pga / LF_G_MS2);
+        }
         if ((rc = lf_building_plots(plots, b, r, unc, title, &err)) != LF_OK) {
             tool_fail(&err);
             goto done;

@@ -141,9 +141,10 @@ void lf_building_default_options(lf_building_options *opt)
     opt->control = LF_CONTROL_PASSIVE;
     opt->voltage = -1.0;
     lf_lqr_default_options(&opt->lqr);
+    opt->clipped_rule = LF_CLIPPED_THESIS;
     lf_sliding_default_options(&opt->sliding);
     opt->record = 0;
-    opt->control_dt = 0.005;
+    opt->control_dt = 0.0; /* auto: the multiple of dt nearest to 5 ms */
     opt->max_iter = 8;
     opt->tol = 1e-3;
 }
@@ -154,11 +155,32 @@ double lf_building_dt(const lf_building *b, const lf_building_options *opt)
     size_t d;
     if (opt && opt->dt > 0)
         return opt->dt;
+    /* the switching rules decide on a comparison (|F_req| > |F|) that can be
+     * a near tie at a sample; the state's O(h²) error then flips the
+     * decision and moves the peak that follows (the README's integration
+     * section): they get the finer step */
+    if (opt && (opt->control == LF_CONTROL_CLIPPED || opt->control == LF_CONTROL_SLIDING))
+        h = 0.00125;
     if (b && opt && opt->control != LF_CONTROL_NONE && opt->control != LF_CONTROL_ACTIVE)
         for (d = 0; d < b->nd; d++)
             if (b->dev[d]->dt_hint > 0 && b->dev[d]->dt_hint < h)
                 h = b->dev[d]->dt_hint;
     return h;
+}
+
+double lf_building_control_dt(const lf_building *b, const lf_building_options *opt)
+{
+    double h, m;
+    if (!opt || (opt->control != LF_CONTROL_CLIPPED && opt->control != LF_CONTROL_SLIDING &&
+                 opt->control != LF_CONTROL_ACTIVE))
+        return 0.0;
+    if (opt->control_dt > 0)
+        return opt->control_dt;
+    h = lf_building_dt(b, opt);
+    if (!(h > 0))
+        return 0.0;
+    m = floor(LF_CONTROL_DT_PREFERRED / h + 0.5);
+    return (m < 1 ? 1 : m) * h;
 }
 
 void lf_building_result_free(lf_building_result *r)
@@ -228,6 +250,26 @@ fail:
 /* drift of storey s (1-based) from floor displacements x */
 static double storey_drift(const double *x, size_t s) { return s > 1 ? x[s - 1] - x[s - 2] : x[0]; }
 
+/* y += Aᵀ-stored product: y[i] += Σ_j At[j·m + i]·x[j] (At holds the m×n
+ * matrix by columns), column by column: the inner loop is independent
+ * across i and the arrays do not alias, so the compiler vectorises it */
+static void axpy_cols(size_t m, size_t n, const double *restrict At, const double *restrict x,
+                      double *restrict y)
+{
+    size_t i, j;
+    for (j = 0; j < n; j++) {
+        const double xj = x[j], *restrict col = At + j * m;
+        for (i = 0; i < m; i++)
+            y[i] += col[i] * xj;
+    }
+}
+
+/* D[s][i]: storey_drift of floor i (0-based) moved by 1, storey s (1-based) */
+static double unit_drift(size_t i, size_t s)
+{
+    return s == i + 1 ? 1.0 : (s == i + 2 ? -1.0 : 0.0);
+}
+
 /* the stroke of device d: x_upper − x_lower (x_0 = 0, the ground) */
 static double dev_stroke(const lf_building *b, const double *x, size_t d)
 {
@@ -245,8 +287,8 @@ int lf_building_run(lf_building *b, const lf_ground *g, const lf_building_option
     double *w = NULL, h, t0 = lfb_now();
     /* work arrays */
     double *A, *B, *Phi, *Gam, *MiK, *MiC, *MiL, *ag, *z, *zp, *Fk, *Fbar, *Fnew, *Fend, *Fmean;
-    double *y, *yp, *S, *V, *Gk, *ureq, *zd, *acc, *m1, *Fb1, *Fb2, *Vold, *drop, hc;
-    int jumped = 0;
+    double *y, *yp, *S, *V, *Gk, *ureq, *zd, *acc, *m1, *Fb1, *Fb2, *Vold, *drop, *minv, *fr, *PhiT, *GamT, hc;
+    int jumped = 0, mdiag = 1;
     double e_in = 0, e_damp = 0, max_in = 0, worst_bal = 0, p_damp_prev = 0;
     int rc = LF_OK, lqr, active;
     size_t every, countdown = 0;
@@ -273,15 +315,19 @@ int lf_building_run(lf_building *b, const lf_ground *g, const lf_building_option
                             opt.duration, h);
     if (opt.max_iter < 1)
         opt.max_iter = 1;
+    opt.sliding.clipped = opt.clipped_rule;
     nsteps = (size_t)floor(opt.duration / h + 0.5);
-    hc = opt.control_dt > 0 ? opt.control_dt : h;
-    {
+    /* the controller's sampling step: only clipped, sliding and active sample */
+    hc = lf_building_control_dt(b, &opt);
+    every = 1;
+    if (hc > 0) {
         double ratio = hc / h;
         every = (size_t)floor(ratio + 0.5);
         if (every < 1 || fabs(ratio - (double)every) > 1e-6 * ratio)
             return lf_error_set(err, LF_EUSAGE,
-                                "the control step (%g s) must be a whole multiple "
-                                "of --dt (%g s)",
+                                "--control-dt %g s must be a whole multiple of the integration "
+                                "step --dt %g s (or leave --control-dt out: the multiple of --dt "
+                                "nearest to 5 ms)",
                                 hc, h);
     }
     if (nsteps < 1)
@@ -297,6 +343,12 @@ int lf_building_run(lf_building *b, const lf_ground *g, const lf_building_option
     active = opt.control == LF_CONTROL_ACTIVE;
     for (d = 0; d < nd; d++) {
         const lf_bdevice *dv = b->dev[d];
+        if (opt.control == LF_CONTROL_PASSIVE && opt.voltage >= 0 && dv->vmax > 0 &&
+            opt.voltage > dv->vmax * (1.0 + 1e-12))
+            return lf_error_set(err, LF_EUSAGE,
+                                "--voltage %g V is above the full voltage of device %zu (%s): "
+                                "%g V",
+                                opt.voltage, d + 1, dv->label, dv->vmax);
         if (opt.control == LF_CONTROL_SLIDING && !dv->has_law)
             return lf_error_set(err, LF_EUSAGE,
                                 "the sliding controller (thesis 5.3.3) inverts "
@@ -315,45 +367,34 @@ int lf_building_run(lf_building *b, const lf_ground *g, const lf_building_option
                             "positive");
     ni = nd + 1;
     {
-        size_t nw = N * N + N * ni + N * N + N * ni + 3 * n * n + n * (nd ? nd : 1) + nsteps +
-                    2 * N + 5 * (nd ? nd : 1) + 2 * (nd ? nd : 1) + (nd ? nd : 1) * (nd ? nd : 1) +
-                    (nd ? nd : 1) + (nd ? nd : 1) * N + (nd ? nd : 1) + N + n + n +
-                    2 * (nd ? nd : 1) + n * n;
+        /* one block for every work array, each size stated once */
+        size_t m = nd ? nd : 1, nw = 0, q;
+        struct {
+            double **p;
+            size_t len;
+        } lay[] = {
+            {&A, N * N},   {&B, N * ni},   {&Phi, N * N},  {&Gam, N * ni}, {&MiK, n * n},
+            {&MiC, n * n}, {&MiL, n * m},  {&ag, nsteps},  {&z, N},        {&zp, N},
+            {&Fk, m},      {&Fbar, m},     {&Fnew, m},     {&Fend, m},     {&Fmean, m},
+            {&y, m},       {&yp, m},       {&S, m * m},    {&V, m},        {&Gk, m * N},
+            {&ureq, m},    {&zd, N},       {&acc, n},      {&m1, n},       {&Fb1, m},
+            {&Fb2, m},     {&Vold, m},     {&drop, m},     {&minv, n * n}, {&fr, n},
+            {&PhiT, N * N}, {&GamT, N * ni},
+        };
+        for (q = 0; q < sizeof lay / sizeof *lay; q++)
+            nw += lay[q].len;
         w = calloc(nw, sizeof *w);
         if (!w)
             return lf_error_set(err, LF_EINTERNAL, "out of memory");
-        A = w;
-        B = A + N * N;
-        Phi = B + N * ni;
-        Gam = Phi + N * N;
-        MiK = Gam + N * ni;
-        MiC = MiK + n * n;
-        MiL = MiC + 2 * n * n;
-        ag = MiL + n * (nd ? nd : 1);
-        z = ag + nsteps;
-        zp = z + N;
-        Fk = zp + N;
-        Fbar = Fk + (nd ? nd : 1);
-        Fnew = Fbar + (nd ? nd : 1);
-        Fend = Fnew + (nd ? nd : 1);
-        Fmean = Fend + (nd ? nd : 1);
-        y = Fmean + (nd ? nd : 1);
-        yp = y + (nd ? nd : 1);
-        S = yp + (nd ? nd : 1);
-        V = S + (nd ? nd : 1) * (nd ? nd : 1);
-        Gk = V + (nd ? nd : 1);
-        ureq = Gk + (nd ? nd : 1) * N;
-        zd = ureq + (nd ? nd : 1);
-        acc = zd + N;
-        m1 = acc + n;
-        Fb1 = m1 + n;
-        Fb2 = Fb1 + (nd ? nd : 1);
-        Vold = Fb2 + (nd ? nd : 1);
-        drop = Vold + (nd ? nd : 1);
+        for (nw = 0, q = 0; q < sizeof lay / sizeof *lay; q++) {
+            *lay[q].p = w + nw;
+            nw += lay[q].len;
+        }
     }
-    /* M⁻¹K, M⁻¹C, M⁻¹Λ */
+    /* M⁻¹K, M⁻¹C, M⁻¹Λ, M⁻¹ (one solve) */
     {
-        double *Mw = malloc(n * n * sizeof *Mw), *X = malloc(n * (2 * n + nd) * sizeof *X);
+        size_t nc = 3 * n + nd;
+        double *Mw = malloc(n * n * sizeof *Mw), *X = malloc(n * nc * sizeof *X);
         if (!Mw || !X) {
             free(Mw);
             free(X);
@@ -363,24 +404,27 @@ int lf_building_run(lf_building *b, const lf_ground *g, const lf_building_option
         memcpy(Mw, s->M, n * n * sizeof *Mw);
         for (i = 0; i < n; i++) {
             for (j = 0; j < n; j++) {
-                X[i * (2 * n + nd) + j] = s->K[i * n + j];
-                X[i * (2 * n + nd) + n + j] = s->C[i * n + j];
+                X[i * nc + j] = s->K[i * n + j];
+                X[i * nc + n + j] = s->C[i * n + j];
+                X[i * nc + 2 * n + nd + j] = i == j;
+                if (i != j && s->M[i * n + j] != 0.0)
+                    mdiag = 0;
             }
             for (d = 0; d < nd; d++) {
                 size_t st = b->storey[d], lo = b->lower[d];
-                X[i * (2 * n + nd) + 2 * n + d] =
-                    (i == st - 1) ? 1.0 : (lo && i == lo - 1 ? -1.0 : 0.0);
+                X[i * nc + 2 * n + d] = (i == st - 1) ? 1.0 : (lo && i == lo - 1 ? -1.0 : 0.0);
             }
         }
-        rc = lfb_solve(n, 2 * n + nd, Mw, X, err);
+        rc = lfb_solve(n, nc, Mw, X, err);
         if (rc == LF_OK)
             for (i = 0; i < n; i++) {
                 for (j = 0; j < n; j++) {
-                    MiK[i * n + j] = X[i * (2 * n + nd) + j];
-                    MiC[i * n + j] = X[i * (2 * n + nd) + n + j];
+                    MiK[i * n + j] = X[i * nc + j];
+                    MiC[i * n + j] = X[i * nc + n + j];
+                    minv[i * n + j] = X[i * nc + 2 * n + nd + j];
                 }
                 for (d = 0; d < nd; d++)
-                    MiL[i * nd + d] = X[i * (2 * n + nd) + 2 * n + d];
+                    MiL[i * nd + d] = X[i * nc + 2 * n + d];
             }
         free(Mw);
         free(X);
@@ -401,6 +445,12 @@ int lf_building_run(lf_building *b, const lf_ground *g, const lf_building_option
     }
     if ((rc = lfb_c2d(N, ni, A, B, h, Phi, Gam, err)) != LF_OK)
         goto done;
+    for (i = 0; i < N; i++) {
+        for (j = 0; j < N; j++)
+            PhiT[j * N + i] = Phi[i * N + j];
+        for (e = 0; e < ni; e++)
+            GamT[e * N + i] = Gam[i * ni + e];
+    }
     /* S[d][e]: drift of device d at the step's end per unit held force e */
     for (d = 0; d < nd; d++)
         for (e = 0; e < nd; e++) {
@@ -412,6 +462,8 @@ int lf_building_run(lf_building *b, const lf_ground *g, const lf_building_option
         goto done;
     }
     r->dt = h;
+    r->control_dt = hc;
+    r->clipped_rule = opt.clipped_rule;
     r->duration = (double)nsteps * h;
     r->control = opt.control;
     r->riccati_residual = NAN;
@@ -425,15 +477,14 @@ int lf_building_run(lf_building *b, const lf_ground *g, const lf_building_option
             rc = lf_error_set(err, LF_EINTERNAL, "out of memory");
             goto done;
         }
-        /* Q = Dᵀ D · qd on x, · qv on ẋ (D: drifts from floor displacements) */
+        /* Q = Dᵀ D · qd on x, · qv on ẋ, D the drifts of the floor
+         * displacements as the peaks measure them (storey_drift) */
         for (i = 0; i < n; i++)
             for (j = 0; j < n; j++) {
                 double v = 0.0;
                 size_t q;
-                for (q = 0; q < n; q++) {
-                    double di = (q == i) - (q + 1 == i), dj = (q == j) - (q + 1 == j);
-                    v += di * dj;
-                }
+                for (q = 1; q <= n; q++)
+                    v += unit_drift(i, q) * unit_drift(j, q);
                 Q[i * N + j] = qd * v;
                 Q[(n + i) * N + n + j] = qv * v;
             }
@@ -474,33 +525,49 @@ int lf_building_run(lf_building *b, const lf_ground *g, const lf_building_option
         const double *x = z, *xd = z + n;
         double tk = (double)k * h, e_kin = 0, e_str = 0, p_damp = 0, e_dev = 0, bal;
         int sample = countdown == 0;
-        /* absolute accelerations at t_k: −M⁻¹(K x + C ẋ + Λ F) */
+        /* the restoring forces K x + C ẋ + Λ F (the strain energy and the
+         * damping power from their parts), then the absolute
+         * accelerations −M⁻¹(K x + C ẋ + Λ F) and the kinetic energy */
         for (i = 0; i < n; i++) {
-            double a = 0.0;
-            for (j = 0; j < n; j++)
-                a -= MiK[i * n + j] * x[j] + MiC[i * n + j] * xd[j];
-            for (d = 0; d < nd; d++)
-                a -= MiL[i * nd + d] * Fk[d];
-            acc[i] = a;
+            double kx = 0.0, cx = 0.0;
+            for (j = 0; j < n; j++) {
+                kx += s->K[i * n + j] * x[j];
+                cx += s->C[i * n + j] * xd[j];
+            }
+            e_str += 0.5 * x[i] * kx;
+            p_damp += xd[i] * cx;
+            fr[i] = kx + cx;
+        }
+        for (d = 0; d < nd; d++) {
+            fr[b->storey[d] - 1] += Fk[d];
+            if (b->lower[d])
+                fr[b->lower[d] - 1] -= Fk[d];
+        }
+        if (mdiag) {
+            for (i = 0; i < n; i++) {
+                acc[i] = 0.0 - fr[i] * minv[i * n + i]; /* +0 at rest */
+                e_kin += 0.5 * s->M[i * n + i] * xd[i] * xd[i];
+            }
+        } else {
+            for (i = 0; i < n; i++) {
+                double a = 0.0, mv = 0.0;
+                for (j = 0; j < n; j++) {
+                    a -= minv[i * n + j] * fr[j];
+                    mv += s->M[i * n + j] * xd[j];
+                }
+                acc[i] = a;
+                e_kin += 0.5 * xd[i] * mv;
+            }
         }
         /* measurements and peaks */
         for (i = 0; i < n; i++) {
             double dr = storey_drift(x, i + 1);
-            double kx = 0.0, cx = 0.0, mv = 0.0;
             if (fabs(dr) > r->peak_drift[i])
                 r->peak_drift[i] = fabs(dr);
             if (fabs(acc[i]) > r->peak_accel[i])
                 r->peak_accel[i] = fabs(acc[i]);
             if (fabs(x[i]) > r->peak_disp[i])
                 r->peak_disp[i] = fabs(x[i]);
-            for (j = 0; j < n; j++) {
-                kx += s->K[i * n + j] * x[j];
-                cx += s->C[i * n + j] * xd[j];
-                mv += s->M[i * n + j] * xd[j];
-            }
-            e_str += 0.5 * x[i] * kx;
-            e_kin += 0.5 * xd[i] * mv;
-            p_damp += xd[i] * cx;
             if (r->drift) {
                 r->drift[k * n + i] = dr;
                 r->accel[k * n + i] = acc[i];
@@ -554,7 +621,8 @@ int lf_building_run(lf_building *b, const lf_ground *g, const lf_building_option
                     u -= Gk[d * N + j] * z[j];
                 ureq[d] = u;
                 if (opt.control == LF_CONTROL_CLIPPED) {
-                    V[d] = lf_clipped_voltage(b->dev[d]->vmax, dev_stroke(b, xd, d), Fk[d], u);
+                    V[d] = lf_clipped_rule_voltage(opt.clipped_rule, b->dev[d]->vmax,
+                                                   dev_stroke(b, xd, d), Fk[d], u);
                 } else if (opt.control == LF_CONTROL_SLIDING) {
                     const lf_bdevice *dv = b->dev[d];
                     double va = dv->type->voltage ? dv->type->voltage(dv->self) : V[d], ud = 0.0;
@@ -596,12 +664,9 @@ int lf_building_run(lf_building *b, const lf_ground *g, const lf_building_option
             }
         }
         /* ---- predictor: the structure without the devices' held forces ---- */
-        for (i = 0; i < N; i++) {
-            double v = Gam[i * ni + nd] * ag[k];
-            for (j = 0; j < N; j++)
-                v += Phi[i * N + j] * z[j];
-            zp[i] = v;
-        }
+        for (i = 0; i < N; i++)
+            zp[i] = GamT[nd * N + i] * ag[k];
+        axpy_cols(N, N, PhiT, z, zp);
         for (d = 0; d < nd; d++)
             yp[d] = dev_stroke(b, zp, d);
         /* ---- the held device forces ---- */
@@ -664,12 +729,7 @@ int lf_building_run(lf_building *b, const lf_ground *g, const lf_building_option
         /* ---- the exact step with the held forces ---- */
         {
             double mdx = 0.0;
-            for (i = 0; i < N; i++) {
-                double v = zp[i];
-                for (d = 0; d < nd; d++)
-                    v += Gam[i * ni + d] * Fbar[d];
-                zp[i] = v;
-            }
+            axpy_cols(N, nd, GamT, Fbar, zp);
             /* input energy −∫ ẋᵀ M 1 a_g dt with a_g held: −ā·1ᵀM·Δx (exact) */
             for (i = 0; i < n; i++)
                 mdx += m1[i] * (zp[i] - z[i]);
@@ -758,8 +818,7 @@ int lf_building_convergence(lf_building *b, const lf_ground *g, const lf_buildin
     else
         lf_building_default_options(&o);
     o.dt = lf_building_dt(b, &o);
-    if (o.control_dt <= 0)
-        o.control_dt = o.dt; /* keep the controller's clock fixed while dt halves */
+    o.control_dt = lf_building_control_dt(b, &o); /* the controller's clock stays while dt halves */
     if (!(c = calloc(1, sizeof *c)))
         return lf_error_set(err, LF_EINTERNAL, "out of memory");
     c->dt = o.dt;
