@@ -487,7 +487,7 @@ int cmd_surface(int argc, char **argv)
         rc = lf_report_surface_text(stdout, res, width, scale, &err);
         if (rc == LF_OK) {
             putchar('\n');
-            rc = lf_report_minima_table(stdout, res, res->ndim > 2 ? 20 : 0, &err);
+            rc = lf_report_minima_table(stdout, res, 0, &err);
         }
     }
     if (rc != LF_OK) {
