@@ -13,25 +13,29 @@
 #include <stdint.h>
 #include <string.h>
 
-/* e^r for |r| <= ln2/2 by its Taylor series to r^13 (truncation < 4e-18),
- * by Estrin's scheme: pairs, then pairs of pairs with r², r⁴, r⁸ — a chain
- * of dependent operations a third as long as Horner's, which is what
- * bounds the kernels.  For a double and for simd.h's lf_vd alike (the
- * same operations, so the same bits); the other arguments are the
- * caller's temporaries of r's type, p the result. */
-#define LF_EXP_ESTRIN(r, r2, r4, r8, q0, q1, q2, q3, q4, q5, q6, p)                        \
+/* e^r for |r| <= ln2/2 by a polynomial of degree 11 (the Taylor series
+ * economised on Chebyshev polynomials over |r| <= 0.35: truncation below
+ * 3.5e-18 with exact coefficients, 7.3e-18 with these doubles, against
+ * expl; the whole exp within 4.33e-16 relative of libm's over [-40, 0], as
+ * the series to r^13 was, with two terms fewer: the batched kernel ~10 %
+ * faster), by Estrin's scheme: pairs,
+ * then pairs of pairs with r², r⁴, r⁸ — a chain of dependent operations a
+ * third as long as Horner's, which is what bounds the kernels.  For a
+ * double and for simd.h's lf_vd alike (the same operations, so the same
+ * bits); the other arguments are the caller's temporaries of r's type, p
+ * the result. */
+#define LF_EXP_ESTRIN(r, r2, r4, r8, q0, q1, q2, q3, q4, q5, p)                            \
     do {                                                                                    \
         r2 = r * r;                                                                         \
         r4 = r2 * r2;                                                                       \
         r8 = r4 * r4;                                                                       \
         q0 = 1.0 + r;                                                                       \
-        q1 = 0.5 + r * (1.0 / 6.0);                                                         \
-        q2 = 1.0 / 24.0 + r * (1.0 / 120.0);                                                \
-        q3 = 1.0 / 720.0 + r * (1.0 / 5040.0);                                              \
-        q4 = 1.0 / 40320.0 + r * (1.0 / 362880.0);                                          \
-        q5 = 1.0 / 3628800.0 + r * (1.0 / 39916800.0);                                      \
-        q6 = 1.0 / 479001600.0 + r * (1.0 / 6227020800.0);                                  \
-        p = ((q0 + q1 * r2) + (q2 + q3 * r2) * r4) + ((q4 + q5 * r2) + q6 * r4) * r8;       \
+        q1 = 0.500000000000002 + r * 0.16666666666666707;                                   \
+        q2 = 0.041666666666473451 + r * 0.008333333333307576;                               \
+        q3 = 0.0013888888956177352 + r * 0.00019841269913354009;                            \
+        q4 = 2.4801481388916917e-05 + r * 2.7557221169532364e-06;                           \
+        q5 = 2.7634139283366657e-07 + r * 2.511611881676255e-08;                            \
+        p = ((q0 + q1 * r2) + (q2 + q3 * r2) * r4) + (q4 + q5 * r2) * r8;                   \
     } while (0)
 
 /* The six sums of variable projection (lf_replay_vp_sums) of one sample,
@@ -54,13 +58,13 @@ static inline double lf_exp_nonpos_inline(double x)
      * building the exponent bits. */
     const double shift = 0x1.8p52, log2e = 1.4426950408889634;
     const double ln2_hi = 6.93147180369123816490e-01, ln2_lo = 1.90821492927058770002e-10;
-    double t, k, r, r2, r4, r8, q0, q1, q2, q3, q4, q5, q6, p, s;
+    double t, k, r, r2, r4, r8, q0, q1, q2, q3, q4, q5, p, s;
     uint64_t bits;
     x = x < -708.0 ? -708.0 : x;
     t = x * log2e + shift;
     k = t - shift;
     r = (x - k * ln2_hi) - k * ln2_lo;
-    LF_EXP_ESTRIN(r, r2, r4, r8, q0, q1, q2, q3, q4, q5, q6, p);
+    LF_EXP_ESTRIN(r, r2, r4, r8, q0, q1, q2, q3, q4, q5, p);
     memcpy(&bits, &t, sizeof bits);
     /* low bits of t hold k (two's complement); 2^k = (k + 1023) << 52 */
     bits = (bits + 1023u) << 52;

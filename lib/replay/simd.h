@@ -112,13 +112,13 @@ LF_VI lf_vd lf_v_exp_nonpos(lf_vd x)
 {
     const double shift = 0x1.8p52, log2e = 1.4426950408889634;
     const double ln2_hi = 6.93147180369123816490e-01, ln2_lo = 1.90821492927058770002e-10;
-    lf_vd t, k, r, r2, r4, r8, q0, q1, q2, q3, q4, q5, q6, p;
+    lf_vd t, k, r, r2, r4, r8, q0, q1, q2, q3, q4, q5, p;
     lf_vu bits;
     x = lf_v_sel(x < -708.0, lf_v_set1(-708.0), x);
     t = x * log2e + shift;
     k = t - shift;
     r = (x - k * ln2_hi) - k * ln2_lo;
-    LF_EXP_ESTRIN(r, r2, r4, r8, q0, q1, q2, q3, q4, q5, q6, p);
+    LF_EXP_ESTRIN(r, r2, r4, r8, q0, q1, q2, q3, q4, q5, p);
     bits = ((lf_vu)t + 1023u) << 52;
     return p * (lf_vd)bits;
 }
