@@ -194,9 +194,7 @@ void lf_kernel_vp_sums(const double *p, const double *t, const double *v, const 
     size_t i0, j;
     if (n && (!mask || mask[0])) {
         double y = f[0];
-        S[2] += v[0] * v[0];
-        S[4] += v[0] * y;
-        S[5] += y * y;
+        LF_VP_ADD(S, 0.0, v[0], y); /* z = 0: adds +0 to the w sums */
     }
     for (i0 = 1; i0 < n; i0 += LF_BLOCK) {
         size_t m = n - i0 < LF_BLOCK ? n - i0 : LF_BLOCK;
@@ -350,14 +348,10 @@ LF_CLONES void lf_kernel_vp_sums_lanes(const lf_lanes *restrict L, const double 
     lf_lane_par q;
     lf_vd z = lf_v_set1(0.0), S[6];
     size_t i0, j, k;
-    for (k = 0; k < 6; k++)
-        S[k] = z;
-    lf_lane_par_load(L, &q);
+    lf_lane_sums_start(L, &q, S);
     if (n && (!mask || mask[0])) {
         double y = f[0];
-        S[2] += v[0] * v[0];
-        S[4] += v[0] * y;
-        S[5] += y * y;
+        LF_VP_ADD(S, 0.0, v[0], y); /* z = 0: adds +0 to the w sums */
     }
     for (i0 = 1; i0 < n; i0 += LF_LBLOCK) {
         size_t m = n - i0 < LF_LBLOCK ? n - i0 : LF_LBLOCK;

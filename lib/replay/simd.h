@@ -95,6 +95,16 @@ LF_VI void lf_lane_par_load(const lf_lanes *L, lf_lane_par *q)
     q->kn = lf_v_load(L->kn);
 }
 
+/* the start of a lane kernel of the six sums: L's parameters into q, S
+ * (six vectors) zeroed */
+LF_VI void lf_lane_sums_start(const lf_lanes *L, lf_lane_par *q, lf_vd *S)
+{
+    int k;
+    for (k = 0; k < 6; k++)
+        S[k] = lf_v_set1(0.0);
+    lf_lane_par_load(L, q);
+}
+
 /* any element of m set */
 LF_VI int lf_v_any(lf_vm m)
 {

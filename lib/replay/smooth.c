@@ -838,10 +838,8 @@ LF_CLONES void lf_kernel_s_vp_sums_lanes(const lf_lanes *L, const double *t, con
     s_lane_block B;
     lf_lane_par q;
     lf_vd z = lf_v_set1(0.0), S[6];
-    size_t i0, j, k;
-    for (k = 0; k < 6; k++)
-        S[k] = z;
-    lf_lane_par_load(L, &q);
+    size_t i0, j;
+    lf_lane_sums_start(L, &q, S);
     if (n && (!mask || mask[0])) {
         double w = u[0], y = f[0];
         LF_VP_ADD(S, w, u[0], y);
