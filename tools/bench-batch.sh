@@ -17,8 +17,9 @@
 #   dev-063  a stiff rig: sigma0 2.5 times the nominal
 #   dev-088  a noisy load cell: 3 times the force noise
 # (with fewer devices, those beyond N are not planted).  The generation is
-# not timed; the fit --batch run is (wall clock, median of REPEATS runs
-# with --restart, default 1).
+# not timed; the fit --batch run is (wall clock and CPU time, medians of
+# REPEATS runs with --restart, default 1: on a shared machine the CPU time
+# over the threads is what the load moves least).
 set -eu
 BIN=${1:-build/bin/lugrefit}
 N=${2:-100}
@@ -65,15 +66,17 @@ t1=$(date +%s.%N)
 echo "generated $N tests in $(echo "$t1 - $t0" | bc) s (not timed)"
 
 times=()
+cpus=()
 for r in $(seq 1 "$REPEATS"); do
-    s0=$(date +%s.%N)
-    "$BIN" fit --batch "$WORK/tests" -o "$WORK/fits" --threads "$THREADS" --restart --quiet \
+    /usr/bin/time -f "%e %U %S" -o "$WORK/time.txt" \
+        "$BIN" fit --batch "$WORK/tests" -o "$WORK/fits" --threads "$THREADS" --restart --quiet \
         >"$WORK/summary.txt"
-    s1=$(date +%s.%N)
-    times+=("$(echo "$s1 - $s0" | bc)")
+    read -r e u s <"$WORK/time.txt"
+    times+=("$e")
+    cpus+=("$(echo "$u + $s" | bc)")
 done
-median=$(printf '%s\n' "${times[@]}" | sort -g | awk '{ a[NR] = $1 } END { print a[int((NR + 1) / 2)] }')
-echo "fit --batch of $N tests on $THREADS threads: ${median} s (median of $REPEATS; runs: ${times[*]})"
+med() { printf '%s\n' "$@" | sort -g | awk '{ a[NR] = $1 } END { print a[int((NR + 1) / 2)] }'; }
+echo "fit --batch of $N tests on $THREADS threads: wall $(med "${times[@]}") s, CPU (user + system) $(med "${cpus[@]}") s (medians of $REPEATS; wall: ${times[*]}; CPU: ${cpus[*]})"
 echo "machine: $(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | sed 's/^ //'), load $(cut -d' ' -f1-3 /proc/loadavg)"
 
 python3 - "$WORK/fits/summary.json" "$N" <<'EOF'
