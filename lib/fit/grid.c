@@ -8,10 +8,6 @@
 #include <stdlib.h>
 #include <string.h>
 
-#ifdef _OPENMP
-#include <omp.h>
-#endif
-
 #include "lugrefit/replay.h"
 
 #define MAXP LF_MODEL_MAX_PARAMS
@@ -73,19 +69,59 @@ static int cmp_gridpt(const void *a, const void *b)
     return (x > y) - (x < y);
 }
 
+/* The grid's one call into the batched kernel: the variable-projection
+ * sums of every lattice point over every history (lf_replay_vp_sums_batch:
+ * eight points at a time in SIMD lanes, in parallel; each point's sums are
+ * lf_replay_vp_sums_opt's, bit for bit), weighted and added file by file in
+ * file order, then σ1 and σ2 solved per point. */
+static int grid_sums(const lf_objective *o, gridpt *g, size_t total, const lf_replay_options *ro,
+                     double fix1, double fix2, lf_error *err)
+{
+    const lf_model *m = lf_objective_model(o);
+    const size_t nh = lf_objective_nhist(o);
+    double *P = malloc(total * m->np * sizeof *P), *S = calloc(total * 6, sizeof *S);
+    double *Sf = malloc(total * 6 * sizeof *Sf);
+    size_t k, f, j;
+    int rc = LF_OK;
+    if (!P || !S || !Sf) {
+        rc = lf_error_set(err, LF_EINTERNAL, "out of memory");
+        goto done;
+    }
+    for (k = 0; k < total; k++)
+        memcpy(P + k * m->np, g[k].th, m->np * sizeof *P);
+    for (f = 0; f < nh && rc == LF_OK; f++) {
+        const double w = lf_objective_weight(o, f);
+        rc = lf_replay_vp_sums_batch(m, P, total, lf_objective_history(o, f), ro, Sf, err);
+        for (k = 0; k < 6 * total && rc == LF_OK; k++)
+            S[k] += w * Sf[k];
+    }
+    for (k = 0; k < total && rc == LF_OK; k++) {
+        int bad = 0;
+        for (j = 0; j < 6; j++)
+            bad |= !isfinite(S[6 * k + j]);
+        g[k].ssr = bad ? NAN
+                       : vp_solve(S + 6 * k, fix1, fix2, &g[k].th[LF_P_SIGMA1],
+                                  &g[k].th[LF_P_SIGMA2]);
+    }
+done:
+    free(P);
+    free(S);
+    free(Sf);
+    return rc;
+}
+
 int lf_grid_minimise(lf_objective *o, const lf_fitter_options *opt, double *u,
                      lf_fitter_summary *s, lf_error *err)
 {
     const lf_model *m = lf_objective_model(o);
     const double *ref = lf_objective_reference(o);
-    const size_t nh = lf_objective_nhist(o), nfree = lf_objective_nfree(o);
+    const size_t nfree = lf_objective_nfree(o);
     unsigned char freep[MAXP];
     lf_data_ranges ds;
-    size_t k, total, n0, nv, nf, done = 0;
+    size_t k, total, n0, nv, nf;
     double fc, fix1, fix2;
     gridpt *g;
     lf_replay_options gro;
-    long q;
     int cancelled = 0, rc;
 
     memset(s, 0, sizeof *s);
@@ -108,12 +144,9 @@ int lf_grid_minimise(lf_objective *o, const lf_fitter_options *opt, double *u,
         return lf_error_set(err, LF_EINTERNAL, "out of memory");
     lf_replay_default_options(&gro);
     gro.between = LF_BETWEEN_LINEAR;
-#pragma omp parallel for schedule(dynamic, 1)
-    for (q = 0; q < (long)total; q++) {
-        gridpt *pt = &g[q];
-        size_t i0 = (size_t)q / (nv * nf), i1 = ((size_t)q / nf) % nv, i2 = (size_t)q % nf, f;
-        double S[6] = {0, 0, 0, 0, 0, 0}, Sf[6];
-        int j, bad = 0;
+    for (k = 0; k < total; k++) {
+        gridpt *pt = &g[k];
+        size_t i0 = k / (nv * nf), i1 = (k / nf) % nv, i2 = k % nf;
         memcpy(pt->th, ref, m->np * sizeof(double));
         pt->i0 = (int)i0;
         pt->i1 = (int)i1;
@@ -130,29 +163,17 @@ int lf_grid_minimise(lf_objective *o, const lf_fitter_options *opt, double *u,
             pt->th[LF_P_FS] = FS_RATIO[i2] * fc;
         pt->th[LF_P_SIGMA1] = 0.0;
         pt->th[LF_P_SIGMA2] = 0.0;
-        for (f = 0; f < nh && !bad; f++) {
-            const double w = lf_objective_weight(o, f);
-            if (lf_replay_vp_sums_opt(m, pt->th, lf_objective_history(o, f), &gro, Sf, NULL) !=
-                LF_OK)
-                bad = 1;
-            for (j = 0; j < 6; j++)
-                S[j] += w * Sf[j];
+    }
+    if (opt && opt->progress && opt->progress(opt->progress_ctx, 0, total))
+        cancelled = 1;
+    if (!cancelled) {
+        rc = grid_sums(o, g, total, &gro, fix1, fix2, err);
+        if (rc != LF_OK) {
+            free(g);
+            return rc;
         }
-        pt->ssr = bad ? NAN : vp_solve(S, fix1, fix2, &pt->th[LF_P_SIGMA1], &pt->th[LF_P_SIGMA2]);
-#pragma omp atomic
-        done++;
-#ifdef _OPENMP
-        if (omp_get_thread_num() == 0)
-#endif
-        {
-            size_t d;
-#pragma omp atomic read
-            d = done;
-            if (opt && opt->progress && opt->progress(opt->progress_ctx, d, total)) {
-#pragma omp atomic write
-                cancelled = 1;
-            }
-        }
+        if (opt && opt->progress && opt->progress(opt->progress_ctx, total, total))
+            cancelled = 1;
     }
     if (cancelled) {
         free(g);

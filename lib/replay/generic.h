@@ -53,5 +53,9 @@ void lf_replay_effects(const lf_model *m, const double *p, const lf_history *h,
  * (lf_model_has_sensitivities); no checks. */
 void lf_replay_effects_sens(const lf_model *m, const double *p, const lf_history *h,
                             const lf_replay_mode *rm, double *force, double *dF);
+/* The SSR of one parameter set in mode rm, base model or effects (no
+ * checks; NaN when memory runs out). */
+double lf_replay_ssr_one(const lf_model *m, const double *p, const lf_history *h,
+                         const lf_replay_mode *rm);
 
 #endif
