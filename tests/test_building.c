@@ -207,7 +207,7 @@ static void test_structure(void **state)
                       0);
     assert_null(lf_structure_read(p, &err));
     assert_int_equal(err.status, LF_EDATA);
-    assert_non_null(strstr(err.msg, "bad.json:3:"));
+    assert_non_null(strstr(err.msg, "bad.json:3:1:")); /* columns 1-based, also at the end */
     free(p);
     p = tu_write_file(dir, "unit.json",
                       "{\"format\": \"lugrefit-structure/1\", \"storeys\": [{\"mass\": {\"value\": "
@@ -603,6 +603,164 @@ static void test_riccati(void **state)
     }
 }
 
+/* The LQR gain against an independent solution for the documented
+ * weights: Q = Dᵀ D / d_ref² on the floor displacements (and / v_ref² on
+ * the velocities), D the inter-storey drifts as the thesis defines them
+ * (§6: storey 1 between the ground and floor 1, storey s between floors
+ * s−1 and s: D x = [x1, x2 − x1, x3 − x2]), R = I / F_ref².  The
+ * reference P comes from Newton–Kleinman iterations (each Lyapunov
+ * equation solved through its Kronecker form by GSL's LU), A and B built
+ * here from M, K, C and the devices' floors; the tool's required force is
+ * read from the recorded histories (freq = −G z at every sample). */
+static void lqr_reference_gain(const lf_structure *s, const size_t *lower, const size_t *upper,
+                               size_t m, double dref, double vref, double fref, double *G)
+{
+    size_t n = s->n, N = 2 * n, NN = N * N, i, j, q, d, it;
+    double *A = calloc(NN, sizeof *A), *B = calloc(N * m, sizeof *B), *Q = calloc(NN, sizeof *Q);
+    double *D = calloc(n * n, sizeof *D), *P = calloc(NN, sizeof *P), *Ak = malloc(NN * sizeof *Ak);
+    double r = 1.0 / (fref * fref);
+    gsl_matrix *Mi = gsl_matrix_alloc(n, n), *Lk = gsl_matrix_alloc(NN, NN);
+    gsl_vector *rhs = gsl_vector_alloc(NN), *sol = gsl_vector_alloc(NN);
+    gsl_permutation *perm = gsl_permutation_alloc(n > NN ? n : NN);
+    gsl_matrix *Mg = gsl_matrix_alloc(n, n);
+    gsl_permutation *pn = gsl_permutation_alloc(n);
+    int sg;
+    for (i = 0; i < n; i++)
+        for (j = 0; j < n; j++)
+            gsl_matrix_set(Mg, i, j, s->M[i * n + j]);
+    gsl_linalg_LU_decomp(Mg, pn, &sg);
+    gsl_linalg_LU_invert(Mg, pn, Mi);
+    for (i = 0; i < n; i++) {
+        A[i * N + n + i] = 1.0;
+        for (j = 0; j < n; j++)
+            for (q = 0; q < n; q++) {
+                A[(n + i) * N + j] -= gsl_matrix_get(Mi, i, q) * s->K[q * n + j];
+                A[(n + i) * N + n + j] -= gsl_matrix_get(Mi, i, q) * s->C[q * n + j];
+            }
+        /* a device's force F pushes its upper floor back, its lower forward */
+        for (d = 0; d < m; d++)
+            B[(n + i) * m + d] = -gsl_matrix_get(Mi, i, upper[d] - 1) +
+                                 (lower[d] ? gsl_matrix_get(Mi, i, lower[d] - 1) : 0.0);
+    }
+    /* the drift operator: row s is storey s+1 */
+    for (q = 0; q < n; q++) {
+        D[q * n + q] = 1.0;
+        if (q > 0)
+            D[q * n + q - 1] = -1.0;
+    }
+    for (i = 0; i < n; i++)
+        for (j = 0; j < n; j++) {
+            double v = 0;
+            for (q = 0; q < n; q++)
+                v += D[q * n + i] * D[q * n + j];
+            Q[i * N + j] = v / (dref * dref);
+            Q[(n + i) * N + n + j] = vref > 0 ? v / (vref * vref) : 0.0;
+        }
+    /* Newton–Kleinman from G0 = 0 (the damped structure is stable):
+     * (A − B G)ᵀ P + P (A − B G) = −(Q + Gᵀ R G), G = R⁻¹ Bᵀ P */
+    memset(G, 0, m * N * sizeof *G);
+    for (it = 0; it < 40; it++) {
+        double change = 0, top = 0;
+        for (i = 0; i < N; i++)
+            for (j = 0; j < N; j++) {
+                double v = A[i * N + j];
+                for (d = 0; d < m; d++)
+                    v -= B[i * m + d] * G[d * N + j];
+                Ak[i * N + j] = v;
+            }
+        /* vec(P) row-major: (Akᵀ ⊗ I + I ⊗ Akᵀ) acting on P[a][b] */
+        gsl_matrix_set_zero(Lk);
+        for (i = 0; i < N; i++)
+            for (j = 0; j < N; j++) {
+                double v = Q[i * N + j];
+                for (q = 0; q < N; q++) {
+                    /* (Akᵀ P)[i][j] = Σ_q Ak[q][i] P[q][j]; (P Ak)[i][j] = Σ_q P[i][q] Ak[q][j] */
+                    *gsl_matrix_ptr(Lk, i * N + j, q * N + j) += Ak[q * N + i];
+                    *gsl_matrix_ptr(Lk, i * N + j, i * N + q) += Ak[q * N + j];
+                }
+                for (d = 0; d < m; d++)
+                    v += G[d * N + i] * G[d * N + j] * r;
+                gsl_vector_set(rhs, i * N + j, -v);
+            }
+        gsl_linalg_LU_decomp(Lk, perm, &sg);
+        gsl_linalg_LU_solve(Lk, perm, rhs, sol);
+        for (i = 0; i < NN; i++)
+            P[i] = gsl_vector_get(sol, i);
+        for (d = 0; d < m; d++)
+            for (j = 0; j < N; j++) {
+                double v = 0;
+                for (i = 0; i < N; i++)
+                    v += B[i * m + d] * 0.5 * (P[i * N + j] + P[j * N + i]);
+                v /= r;
+                change = fmax(change, fabs(v - G[d * N + j]));
+                top = fmax(top, fabs(v));
+                G[d * N + j] = v;
+            }
+        if (change <= 1e-15 * top)
+            break;
+    }
+    free(A), free(B), free(Q), free(D), free(P), free(Ak);
+    gsl_matrix_free(Mi), gsl_matrix_free(Lk), gsl_matrix_free(Mg);
+    gsl_vector_free(rhs), gsl_vector_free(sol);
+    gsl_permutation_free(perm), gsl_permutation_free(pn);
+}
+
+static void test_lqr_gain_independent(void **state)
+{
+    static const struct {
+        size_t storeys[3];
+        int anchor_ground;
+        double vref;
+    } cases[] = {{{1, 0, 0}, 0, 0.0}, {{1, 3, 0}, 0, 0.0}, {{1, 2, 0}, 0, 0.05},
+                 {{2, 3, 0}, 1, 0.0}};
+    lf_error err;
+    lf_structure *s = lf_structure_thesis(&err);
+    lf_ground *g = record(NULL);
+    size_t c;
+    (void)state;
+    for (c = 0; c < sizeof cases / sizeof *cases; c++) {
+        lf_building *b = lf_building_alloc(s, &err);
+        lf_building_options o;
+        lf_building_result *r = NULL;
+        size_t lo[3], up[3], m = 0, k, d, i;
+        double G[2 * 6], worst = 0, top = 0;
+        for (m = 0; cases[c].storeys[m]; m++) {
+            up[m] = cases[c].storeys[m];
+            lo[m] = cases[c].anchor_ground ? 0 : up[m] - 1;
+            assert_int_equal(lf_building_add_device_between(b, lo[m], up[m],
+                                                            lf_bdevice_linear(0, 0, &err), &err),
+                             LF_OK);
+        }
+        lf_building_default_options(&o);
+        o.control = LF_CONTROL_ACTIVE;
+        o.lqr.vel_ref = cases[c].vref;
+        o.dt = 0.005;
+        o.control_dt = 0.005; /* a sample every step: freq_k = −G z_k */
+        o.duration = 8;
+        o.record = 1;
+        assert_int_equal(lf_building_run(b, g, &o, &r, &err), LF_OK);
+        lqr_reference_gain(s, lo, up, m, o.lqr.drift_ref, o.lqr.vel_ref, o.lqr.force_ref, G);
+        for (k = 0; k < r->nsteps; k++)
+            for (d = 0; d < m; d++) {
+                double u = 0;
+                for (i = 0; i < 3; i++)
+                    u -= G[d * 6 + i] * r->disp[k * 3 + i] + G[d * 6 + 3 + i] * r->vel[k * 3 + i];
+                top = fmax(top, fabs(u));
+                worst = fmax(worst, fabs(u - r->freq[k * m + d]));
+            }
+        print_message("LQR required force vs Newton-Kleinman for the documented Q, devices at "
+                      "%zu%s%s: max |dF| %.2e of the peak %.0f N\n",
+                      cases[c].storeys[0], m > 1 ? (cases[c].storeys[1] == 2 ? ",2" : ",3") : "",
+                      cases[c].anchor_ground ? " (ground-anchored)" : "", worst / top, top);
+        assert_true(top > 1e3);
+        assert_true(worst < 1e-8 * top);
+        lf_building_result_free(r);
+        lf_building_free(b);
+    }
+    lf_structure_free(s);
+    lf_ground_free(g);
+}
+
 /* ------------------------------------------------------------ control */
 
 static void test_clipped_rule(void **state)
@@ -613,6 +771,72 @@ static void test_clipped_rule(void **state)
     assert_true(lf_clipped_voltage(12, 0.1, 150, 100) == 0); /* less wanted */
     assert_true(lf_clipped_voltage(12, -0.1, 50, 100) == 0); /* would push */
     assert_true(lf_clipped_voltage(12, 0.0, 0, 100) == 0);
+}
+
+/* Both clipped rules as the run applies them: at every control sample of
+ * a clipped run (two MFDs, storeys 1 and 3, El Centro or the synthetic
+ * record) the recorded voltage is the rule's verdict on the recorded
+ * stroke velocity, device force and required force — the thesis's on the
+ * stroke velocity's sign, Dyke et al.'s on the force's. */
+static void test_clipped_rules_in_run(void **state)
+{
+    lf_error err;
+    lf_structure *s = lf_structure_thesis(&err);
+    lf_ground *g = record(NULL);
+    lf_device *mfd = read_device("thesis-table2-mfd200.json");
+    lf_building *b = lf_building_alloc(s, &err);
+    lf_building_result *r[2] = {NULL, NULL};
+    size_t q, k, d, every = 0, differ = 0, samples = 0;
+    (void)state;
+    assert_int_equal(lf_building_add_device(b, 1, lf_bdevice_from_device(mfd, NULL, &err), &err),
+                     LF_OK);
+    assert_int_equal(lf_building_add_device(b, 3, lf_bdevice_from_device(mfd, NULL, &err), &err),
+                     LF_OK);
+    for (q = 0; q < 2; q++) {
+        lf_building_options o;
+        size_t miss = 0, on = 0;
+        lf_building_default_options(&o);
+        o.control = LF_CONTROL_CLIPPED;
+        o.clipped_rule = q ? LF_CLIPPED_DYKE : LF_CLIPPED_THESIS;
+        o.duration = 20;
+        o.record = 1;
+        assert_int_equal(lf_building_run(b, g, &o, &r[q], &err), LF_OK);
+        every = (size_t)floor(r[q]->control_dt / r[q]->dt + 0.5);
+        assert_true(every >= 2 && fabs(r[q]->control_dt - every * r[q]->dt) < 1e-12);
+        assert_int_equal(r[q]->clipped_rule, o.clipped_rule);
+        for (k = 0; k < r[q]->nsteps; k += every)
+            for (d = 0; d < 2; d++) {
+                size_t up = d ? 3 : 1;
+                double yd = r[q]->vel[k * 3 + up - 1] - (up > 1 ? r[q]->vel[k * 3 + up - 2] : 0);
+                double f = r[q]->force[k * 2 + d], fq = r[q]->freq[k * 2 + d];
+                double want = q ? ((fq - f) * f > 0 ? 12.0 : 0.0)
+                                : (fabs(fq) > fabs(f) && yd * fq > 0 ? 12.0 : 0.0);
+                miss += r[q]->volt[k * 2 + d] != want;
+                on += want > 0;
+            }
+        print_message("clipped rule %s: %zu mismatches in %zu samples, on in %zu\n",
+                      lf_clipped_rule_name(o.clipped_rule), miss, 2 * (r[q]->nsteps / every + 1),
+                      on);
+        assert_int_equal(miss, 0);
+        assert_true(on > 100);
+    }
+    for (k = 0; k < r[0]->nsteps; k += every)
+        for (d = 0; d < 2; d++, samples++)
+            differ += r[0]->volt[k * 2 + d] != r[1]->volt[k * 2 + d];
+    print_message("the two rules command different voltages in %.1f %% of the samples\n",
+                  100.0 * (double)differ / (double)samples);
+    assert_true(differ > 0);
+    /* the truth table of Dyke's rule */
+    assert_true(lf_clipped_voltage_dyke(12, 50, 100) == 12);
+    assert_true(lf_clipped_voltage_dyke(12, -50, -100) == 12);
+    assert_true(lf_clipped_voltage_dyke(12, 150, 100) == 0);
+    assert_true(lf_clipped_voltage_dyke(12, -50, 100) == 0); /* the force's sign, not ẏ's */
+    assert_true(lf_clipped_voltage_dyke(12, 0, 100) == 0);
+    lf_building_result_free(r[0]), lf_building_result_free(r[1]);
+    lf_building_free(b);
+    lf_device_free(mfd);
+    lf_structure_free(s);
+    lf_ground_free(g);
 }
 
 /* The sliding law on a prescribed stroke, ±20 mm at 0.5 Hz, commanding
@@ -705,6 +929,150 @@ static void test_sliding_tracking(void **state)
     assert_true(e > 0.10);
 }
 
+/* More devices than floors² / 2 (the work arrays once had no room for
+ * two per-device vectors: one storey with one device, or six devices in
+ * three storeys, wrote past the end; the sanitizer build catches any
+ * overrun).  Each run must close its energy balance, the two devices of
+ * a storey must carry the same force, and one MFD must reduce the one
+ * storey's drift. */
+static void test_few_floors_many_devices(void **state)
+{
+    static const double m1 = 2e5, k1 = 3e8, c1 = 1e6;
+    lf_error err;
+    lf_structure *one = lf_structure_shear(1, &m1, &k1, &c1, &err), *s = lf_structure_thesis(&err);
+    lf_ground *g = record(NULL);
+    lf_device *mfd = read_device("thesis-table2-mfd200.json");
+    lf_control ctl[4] = {LF_CONTROL_PASSIVE, LF_CONTROL_CLIPPED, LF_CONTROL_SLIDING,
+                         LF_CONTROL_ACTIVE};
+    size_t c, d;
+    (void)state;
+    assert_non_null(one);
+    for (c = 0; c < 4; c++) {
+        lf_building *b1 = lf_building_alloc(one, &err), *b6 = lf_building_alloc(s, &err);
+        lf_building_options o;
+        lf_building_result *r1 = NULL, *r6 = NULL, *u1 = NULL;
+        lf_building_default_options(&o);
+        o.control = ctl[c];
+        o.duration = 10;
+        o.record = 1;
+        assert_int_equal(
+            lf_building_add_device(b1, 1, lf_bdevice_from_device(mfd, NULL, &err), &err), LF_OK);
+        for (d = 0; d < 6; d++)
+            assert_int_equal(lf_building_add_device(b6, 1 + d / 2,
+                                                    lf_bdevice_from_device(mfd, NULL, &err), &err),
+                             LF_OK);
+        assert_int_equal(lf_building_run(b1, g, &o, &r1, &err), LF_OK);
+        assert_int_equal(lf_building_run(b6, g, &o, &r6, &err), LF_OK);
+        assert_int_equal(r1->nd, 1);
+        assert_int_equal(r6->nd, 6);
+        /* two identical devices in a storey carry the same force */
+        for (d = 0; d < 6; d += 2)
+            assert_true(fabs(r6->peak_force[d] - r6->peak_force[d + 1]) <=
+                        1e-9 * r6->peak_force[d]);
+        assert_true(r1->balance < 0.01 && r6->balance < 0.01);
+        o.control = LF_CONTROL_NONE;
+        assert_int_equal(lf_building_run(b1, g, &o, &u1, &err), LF_OK);
+        print_message("one storey, one MFD (%s): drift %.3f mm against %.3f mm bare; six MFDs "
+                      "in three storeys: storey-1 drift %.3f mm, balance %.1e\n",
+                      lf_control_name(ctl[c]), r1->peak_drift[0] * 1e3, u1->peak_drift[0] * 1e3,
+                      r6->peak_drift[0] * 1e3, r6->balance);
+        assert_true(r1->peak_drift[0] < u1->peak_drift[0]);
+        lf_building_result_free(r1), lf_building_result_free(r6), lf_building_result_free(u1);
+        lf_building_free(b1), lf_building_free(b6);
+    }
+    lf_device_free(mfd);
+    lf_structure_free(one);
+    lf_structure_free(s);
+    lf_ground_free(g);
+}
+
+/* The passive voltage: above the device's full voltage it is refused (it
+ * was once clamped by the device and reported as applied); below it the
+ * run applies and reports it, and the friction level falls with it. */
+static void test_passive_voltage(void **state)
+{
+    lf_error err;
+    lf_structure *s = lf_structure_thesis(&err);
+    lf_ground *g = record(NULL);
+    lf_device *mfd = read_device("thesis-table2-mfd200.json");
+    lf_building *b = lf_building_alloc(s, &err);
+    lf_building_options o;
+    lf_building_result *r = NULL, *full = NULL;
+    (void)state;
+    assert_int_equal(lf_building_add_device(b, 1, lf_bdevice_from_device(mfd, NULL, &err), &err),
+                     LF_OK);
+    lf_building_default_options(&o);
+    o.duration = 10;
+    o.voltage = 20;
+    assert_int_equal(lf_building_run(b, g, &o, &r, &err), LF_EUSAGE);
+    assert_null(r);
+    assert_non_null(strstr(err.msg, "above the full voltage"));
+    assert_non_null(strstr(err.msg, "12 V"));
+    o.voltage = 12; /* exactly the full voltage is fine */
+    assert_int_equal(lf_building_run(b, g, &o, &full, &err), LF_OK);
+    o.voltage = 6;
+    assert_int_equal(lf_building_run(b, g, &o, &r, &err), LF_OK);
+    assert_true(fabs(r->mean_voltage[0] - 6.0) < 1e-12);
+    assert_true(fabs(full->mean_voltage[0] - 12.0) < 1e-12);
+    assert_true(r->peak_force[0] < 0.9 * full->peak_force[0]);
+    lf_building_result_free(r), lf_building_result_free(full);
+    lf_building_free(b);
+    lf_device_free(mfd);
+    lf_structure_free(s);
+    lf_ground_free(g);
+}
+
+/* The control step: only controllers that sample need it to divide dt
+ * (none and passive once refused --dt 0.003 for the 5 ms nobody set); left
+ * out it follows dt (the multiple nearest to 5 ms); given and not a
+ * multiple, the message names --control-dt. */
+static void test_control_step(void **state)
+{
+    lf_error err;
+    lf_structure *s = lf_structure_thesis(&err);
+    lf_ground *g = record(NULL);
+    lf_device *mfd = read_device("thesis-table2-mfd200.json");
+    lf_building *b = lf_building_alloc(s, &err);
+    lf_building_options o;
+    lf_building_result *r = NULL;
+    static const struct {
+        lf_control c;
+        double dt, cdt, expect; /* expect < 0: refused */
+    } cases[] = {
+        {LF_CONTROL_NONE, 0.003, 0, 0},        {LF_CONTROL_PASSIVE, 0.01, 0, 0},
+        {LF_CONTROL_PASSIVE, 0.003, 0, 0},     {LF_CONTROL_CLIPPED, 0.003, 0, 0.006},
+        {LF_CONTROL_CLIPPED, 0.01, 0, 0.01},   {LF_CONTROL_SLIDING, 0.0025, 0, 0.005},
+        {LF_CONTROL_ACTIVE, 0.001, 0, 0.005},  {LF_CONTROL_CLIPPED, 0.001, 0.002, 0.002},
+        {LF_CONTROL_CLIPPED, 0.003, 0.005, -1},
+    };
+    size_t c;
+    (void)state;
+    assert_int_equal(lf_building_add_device(b, 1, lf_bdevice_from_device(mfd, NULL, &err), &err),
+                     LF_OK);
+    for (c = 0; c < sizeof cases / sizeof *cases; c++) {
+        lf_building_default_options(&o);
+        o.control = cases[c].c;
+        o.dt = cases[c].dt;
+        o.control_dt = cases[c].cdt;
+        o.duration = 1;
+        if (cases[c].expect < 0) {
+            assert_int_equal(lf_building_run(b, g, &o, &r, &err), LF_EUSAGE);
+            assert_non_null(strstr(err.msg, "--control-dt"));
+            continue;
+        }
+        if (lf_building_run(b, g, &o, &r, &err) != LF_OK)
+            fail_msg("%s dt %g: %s", lf_control_name(o.control), o.dt, err.msg);
+        assert_true(fabs(r->control_dt - cases[c].expect) < 1e-12);
+        assert_true(fabs(lf_building_control_dt(b, &o) - cases[c].expect) < 1e-12);
+        lf_building_result_free(r);
+        r = NULL;
+    }
+    lf_building_free(b);
+    lf_device_free(mfd);
+    lf_structure_free(s);
+    lf_ground_free(g);
+}
+
 /* ------------------------------------------------ the thesis's case */
 
 static void test_passive_mfd_reduces_drift(void **state)
@@ -756,8 +1124,13 @@ int main(void)
         cmocka_unit_test(test_linear_device),
         cmocka_unit_test(test_energy_balance),
         cmocka_unit_test(test_riccati),
+        cmocka_unit_test(test_lqr_gain_independent),
         cmocka_unit_test(test_clipped_rule),
+        cmocka_unit_test(test_clipped_rules_in_run),
         cmocka_unit_test(test_sliding_tracking),
+        cmocka_unit_test(test_few_floors_many_devices),
+        cmocka_unit_test(test_passive_voltage),
+        cmocka_unit_test(test_control_step),
         cmocka_unit_test(test_passive_mfd_reduces_drift),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

@@ -59,6 +59,8 @@ static void check_equals_replay(const char *model, const char *const *names,
     snprintf(path, sizeof path, "%s/datasets/friction-13kip.csv", tu_srcdir());
     h = lf_csv_read(path, NULL, &err);
     assert_non_null(h);
+    /* a device steps with the exact zero-order hold: the linear replay */
+    assert_int_equal(lf_history_set_between(h, LF_BETWEEN_LINEAR, &err), LF_OK);
     R = malloc(h->n * sizeof *R);
     assert_non_null(R);
     assert_int_equal(lf_replay(ps->model, ps->value, h, R, NULL, &err), LF_OK);

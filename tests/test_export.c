@@ -57,6 +57,8 @@ static void check(const char *model, const char *const *names, const double *val
     snprintf(path, sizeof path, "%s/datasets/friction-13kip.csv", tu_srcdir());
     h = lf_csv_read(path, NULL, &err);
     assert_non_null(h);
+    /* the exported step is the exact zero-order hold: the linear replay */
+    assert_int_equal(lf_history_set_between(h, LF_BETWEEN_LINEAR, &err), LF_OK);
     R = malloc(h->n * sizeof *R);
     F = malloc(h->n * sizeof *F);
     assert_non_null(R);

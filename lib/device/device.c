@@ -140,7 +140,7 @@ int lf_device_check_causal(const lf_model *m, lf_error *err)
     size_t k;
     for (k = 0; k < m->n_effects; k++) {
         const lf_effect_type *e = m->etype[k];
-        if (strcmp(e->name, "sensor-delay") == 0 || e->post)
+        if (strcmp(e->name, "sensor-delay") == 0 || e->post || lf_effect_lag_of(e))
             return lf_error_set(
                 err, LF_EUSAGE,
                 "effect '%s' cannot be stepped inside a simulator: it shifts the whole force "

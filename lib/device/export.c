@@ -637,6 +637,9 @@ static void model_description(sb *b, const xp *x)
             "backlash: stroke where the connection went slack", "m", NAN);
         VAR("slack_dir", 8, "local", "discrete", " initial=\"calculated\"",
             "backlash: direction of motion then", "1", NAN);
+        VAR("loaded", 9, "local", "discrete", " initial=\"calculated\"",
+            "backlash: 1 once the bristles have been loaded (a zero crossing then goes slack)",
+            "1", NAN);
     }
     VAR("x0", 99, "parameter", "fixed", " initial=\"exact\"", "initial displacement", "m", 0.0);
     for (i = 0; i < LFX_NPARAMS; i++) {

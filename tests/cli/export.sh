@@ -66,8 +66,10 @@ run_case() { # name data params
 
     # MATLAB, in GNU Octave
     expect_exit 0 "$name: export matlab" "$BIN" export "$params" --format matlab -o "$name.m"
+    # the rows start after the '#' comment lines and the column header
+    skip=$(awk '!/^#/ {print NR; exit}' "$data")
     cat >run_octave.m <<EOF
-d = dlmread('$data', ',', 3, 0);
+d = dlmread('$data', ',', $skip, 0);
 t = d(:,1); x = d(:,2) * 0.0254;
 r = dlmread('ref.csv', ',', 1, 0);
 [F, z] = $name(t, x);

@@ -52,6 +52,7 @@ __asm__(".symver pow,pow@GLIBC_2.2.5");
 #define VR_BL_ON 6u
 #define VR_BL_X 7u
 #define VR_BL_DIR 8u
+#define VR_BL_LOAD 9u
 #define VR_X0 99u
 #define VR_PARAM 100u
 
@@ -295,6 +296,7 @@ static int get_one(comp *k, fmi2ValueReference r, double *out)
     case VR_BL_ON: *out = k->s.bl_on; return 0;
     case VR_BL_X: *out = k->s.bl_x; return 0;
     case VR_BL_DIR: *out = k->s.bl_dir; return 0;
+    case VR_BL_LOAD: *out = k->s.bl_load; return 0;
     case VR_X0: *out = k->x0; return 0;
     default:
         if (r >= VR_PARAM && r < VR_PARAM + LFX_NPARAMS) {

@@ -58,6 +58,8 @@ typedef struct lfx_state {
     double bl_on;  /* backlash: 1 engaged, 0 slack */
     double bl_x;   /* backlash: stroke where it went slack */
     double bl_dir; /* backlash: direction of motion then */
+    double bl_load; /* backlash: 1 once |z| has exceeded 1e-3 of g/sigma0 (before
+                       the element's first load a zero crossing of z is no unloading) */
 } lfx_state;
 
 /* @@LFX_FUNCTIONS@@ (the code exports split the file here: types above) */
@@ -121,6 +123,7 @@ static inline void lfx_init(const lfx_params *p, lfx_state *s, double x0)
     s->bl_on = 1.0;
     s->bl_x = 0.0;
     s->bl_dir = 0.0;
+    s->bl_load = 0.0;
     s->F = 0.0;
     if (p->effects & LFX_OFFSET)
         s->F += p->F0;
@@ -205,7 +208,10 @@ static inline double lfx_step_to(const lfx_params *p, lfx_state *s, double x1, d
         ee = exp(-a * h);
         z = zss + (z0 - zss) * ee;
         zdot = a * (zss - z);
-        if (stop_at_zero && z0 != 0.0 && z * z0 < 0.0) {
+        /* a zero crossing goes slack once the element has been loaded */
+        if (stop_at_zero && s->bl_load == 0.0 && fabs(z0) > 1e-3 * g / s0)
+            s->bl_load = 1.0;
+        if (stop_at_zero && s->bl_load != 0.0 && z * z0 < 0.0) {
             double ratio = zss / (zss - z0), tz = -log(ratio) / a;
             crossing = tz / h;
             if (!(crossing > 0.0) || crossing > 1.0)

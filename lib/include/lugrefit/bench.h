@@ -3,7 +3,9 @@
  * Every figure is the median over repeated runs on a synthetic history made
  * by lf_synth_make (the "thesis" stroke program at 200 Hz, 12,000 samples,
  * the thesis-like 13-kip parameters, 300 N force noise), so that runs on
- * different days and machines measure the same work.  Timing uses the
+ * different days and machines measure the same work.  Another stroke
+ * program may be named: the smooth between-sample model's cost depends on
+ * how many intervals its criterion sub-steps, i.e. on the stroke.  Timing uses the
  * monotonic clock; nothing is printed.
  */
 #ifndef LUGREFIT_BENCH_H
@@ -33,6 +35,7 @@ typedef struct lf_bench_options {
     size_t sets;     /* parameter sets per batched call, default 256; at most
                         LF_BENCH_MAX_SETS */
     size_t fit_repeats; /* fits timed, default 9 (0 = skip the fit figure) */
+    const char *program; /* the stroke program (synth.h), NULL = "thesis"; borrowed */
 } lf_bench_options;
 
 void lf_bench_default_options(lf_bench_options *opt);
@@ -45,6 +48,10 @@ typedef struct lf_bench_result {
     double ssr_ns_per_sample;             /* lf_replay_ssr, median */
     double batched_ns_per_sample_per_set; /* lf_replay_ssr_batch wall time / (n·sets) */
     double jacobian_ns_per_sample;        /* lf_replay_jacobian (force + 6 sensitivities) */
+    /* The figures above are for the default between-sample model (smooth);
+     * these for the same samples replayed with --between linear: */
+    double linear_replay_ns_per_sample, linear_ssr_ns_per_sample, linear_jacobian_ns_per_sample;
+    double linear_batched_ns_per_sample_per_set;
     double fit_seconds;                   /* lf_fit with no start (grid + ceres), median */
     size_t fit_repeats;
 } lf_bench_result;

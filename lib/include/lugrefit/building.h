@@ -133,11 +133,13 @@ int lf_care_solve(size_t n, size_t m, const double *A, const double *B, const do
 /* LQR weights (thesis §5.3.1 leaves Q and R to the designer; these are
  * Bryson's rule): every inter-storey drift weighted 1/drift_ref², every
  * drift velocity 1/vel_ref² (vel_ref = 0: not weighted), every device
- * force 1/force_ref² (R diagonal). */
+ * force 1/force_ref² (R diagonal).  The drifts are the peaks' (thesis §6):
+ * storey 1 = x1, storey s = x_s − x_{s−1}, so Q = Dᵀ D / drift_ref² with
+ * D x = [x1, x2 − x1, …]. */
 typedef struct lf_lqr_options {
     double drift_ref; /* [m]; default 0.002 m: the ideal LQR force on the thesis's
-                         building under El Centro then peaks near the 200 kN rating
-                         (238 kN with one device at storey 1) */
+                         building under El Centro then peaks at 281 kN with one
+                         device at storey 1 (201 kN at 2.5 mm, 60 kN at 5 mm) */
     double vel_ref;   /* [m/s]; default 0 */
     double force_ref; /* [N]; default 200 kN (the devices' rating) */
 } lf_lqr_options;
@@ -247,9 +249,22 @@ const char *lf_control_name(lf_control c);
  * of Fc, measured 0.13–1.0 % against bounds of 0.8–2.0 %).  Table 2's MFD
  * (σ0 = 5e7 N/m) needs ≈ 60 ms to settle at these speeds: the law then
  * misses by about 20 % of Fc. */
+/* The clipped rule: the thesis's (§5.3.2, its reference [1]) tests the
+ * sign of the stroke velocity; Dyke, Spencer, Sain & Carlson (1996)
+ * V = Vmax·H((F_req − F)·F) test the sign of the device force. */
+typedef enum {
+    LF_CLIPPED_THESIS = 0, /* Vmax when |F_req| > |F| and sign(ẏ) = sign(F_req), else 0 */
+    LF_CLIPPED_DYKE        /* Vmax when (F_req − F)·F > 0, else 0 */
+} lf_clipped_rule;
+
+/* "thesis", "dyke".  LF_EUSAGE otherwise. */
+int lf_clipped_rule_parse(const char *text, lf_clipped_rule *rule, lf_error *err);
+const char *lf_clipped_rule_name(lf_clipped_rule rule);
+
 typedef struct lf_sliding_options {
     double eps;    /* [1/s]; default 50 */
     double v_hyst; /* [m/s]; 0 = the device's vs (default) */
+    lf_clipped_rule clipped; /* the rule inside the hysteresis; default thesis */
 } lf_sliding_options;
 
 void lf_sliding_default_options(lf_sliding_options *opt);
@@ -266,6 +281,14 @@ double lf_sliding_voltage(const lf_bdevice *d, const lf_sliding_options *opt, do
 /* The clipped rule of thesis §5.3.2: Vmax when |F_req| > |F| and
  * sign(ẏ) = sign(F_req), else 0. */
 double lf_clipped_voltage(double vmax, double yd, double f, double freq);
+
+/* Dyke et al. (1996): Vmax when (F_req − F)·F > 0, else 0 (F = 0: 0). */
+double lf_clipped_voltage_dyke(double vmax, double f, double freq);
+
+/* The rule chosen: yd the stroke velocity [m/s], f the device force and
+ * freq the required force [N]. */
+double lf_clipped_rule_voltage(lf_clipped_rule rule, double vmax, double yd, double f,
+                               double freq);
 
 /* ======================================================== simulation */
 
@@ -295,18 +318,28 @@ const lf_bdevice *lf_building_device(const lf_building *b, size_t i, size_t *low
 void lf_building_free(lf_building *b);
 
 typedef struct lf_building_options {
-    double dt;          /* integration step [s]; 0 (default) = auto: 0.0025 s, or the
+    double dt;          /* integration step [s]; 0 (default) = auto: 0.0025 s, 0.00125 s
+                           under clipped and sliding control (a near tie of the rule's
+                           force comparison flips with the state's O(h²) error), or the
                            smallest dt_hint of the devices installed (an MR damper:
                            1.25 ms); the --convergence report checks the choice */
     double duration;    /* [s]; default 40; 0 = the record's length */
     lf_control control; /* default passive */
-    double voltage;     /* passive voltage [V]; < 0 (default) = each device's vmax */
+    double voltage;     /* passive voltage [V]; < 0 (default) = each device's vmax;
+                           above a voltage-controlled device's vmax: LF_EUSAGE
+                           (devices without a voltage ignore it) */
     lf_lqr_options lqr;
+    lf_clipped_rule clipped_rule; /* clipped control, and the sliding controller inside its
+                                     hysteresis (it overrides sliding.clipped); default
+                                     thesis */
     lf_sliding_options sliding;
-    double control_dt; /* the controller's sampling step [s]: it reads the state and
-                          sets the voltages (or active forces) every control_dt, held in
-                          between; a whole multiple of dt; default 0.005 s (200 Hz);
-                          0 = every integration step */
+    double control_dt; /* the sampling step [s] of the controllers that sample
+                          (clipped, sliding, active): they read the state and set the
+                          voltages (or active forces) every control_dt, held in between;
+                          a whole multiple of dt (else LF_EUSAGE); 0 (default) = auto,
+                          the multiple of dt nearest to LF_CONTROL_DT_PREFERRED (5 ms,
+                          200 Hz; at least dt); to sample every step give dt; none and
+                          passive ignore it */
     int record;        /* keep the time histories (plots, CSV) */
     int max_iter;      /* coupling passes per step; default 8 */
     double tol;        /* coupling tolerance: the last pass's change of the held forces,
@@ -317,10 +350,15 @@ typedef struct lf_building_options {
 
 void lf_building_default_options(lf_building_options *opt);
 
+/* The controllers' preferred sampling step [s] (200 Hz). */
+#define LF_CONTROL_DT_PREFERRED 0.005
+
 typedef struct lf_building_result {
     size_t n, nd, nsteps; /* floors, devices, steps */
     double dt, duration;
+    double control_dt; /* the controller's sampling step [s]; 0 when none samples */
     lf_control control;
+    lf_clipped_rule clipped_rule; /* the rule used (clipped, sliding) */
     /* per floor / storey [n] */
     double *peak_drift; /* max |x_s − x_{s−1}| [m] */
     double *peak_accel; /* max |ẍ_s + a_g| (absolute) [m/s²] */
@@ -362,6 +400,11 @@ void lf_building_result_free(lf_building_result *r);
  * dt = 0, auto). */
 double lf_building_dt(const lf_building *b, const lf_building_options *opt);
 
+/* The controller's sampling step lf_building_run uses for these options
+ * (resolves control_dt = 0, auto) [s]; 0 for none and passive (no
+ * controller samples).  Not checked against dt here. */
+double lf_building_control_dt(const lf_building *b, const lf_building_options *opt);
+
 /* The --dt convergence report: the run at the step dt of opt (auto
  * resolved) and at dt/2, every peak compared (drift, absolute
  * acceleration and displacement per floor; force and stroke per device):
@@ -401,10 +444,12 @@ int lf_building_write_text(FILE *fp, const lf_building *b, const lf_building_res
  *    "reduction_disp_pct", "peak_device_stroke" [m], "devices": [{"lower",
  *    "upper", "model", "work" [J], "dissipated" [J], "mean_voltage" [V]}],
  *    "energy": {"input", "kinetic", "strain", "damping", "devices" [J],
- *    "balance"}, "control", "dt", "control_dt", "duration" [s],
+ *    "balance"}, "control", "clipped_rule" (clipped and sliding), "dt",
+ *    "control_dt" (null when nothing samples), "duration" [s],
  *    "riccati_residual", "ground": "…", "structure": "…", "seconds"}
- * (NaN written as null).  unc may be NULL (then no "uncontrolled" or
- * reductions). */
+ * (NaN written as null).  unc may be NULL: for a run under control none
+ * the run itself is then the uncontrolled building (reductions 0); for
+ * any other, no "uncontrolled" or reductions are written. */
 int lf_building_write_json(FILE *fp, const lf_building *b, const lf_building_result *r,
                            const lf_building_result *unc, const lf_ground *g,
                            const lf_building_options *opt, lf_error *err);
@@ -418,16 +463,20 @@ int lf_building_write_csv(const char *path, const lf_building_result *r, const l
                           lf_error *err);
 
 /* PNG time histories into the folder dir (which must exist), each written
- * atomically: drift.png (inter-storey drift, controlled beside
- * uncontrolled), accel.png (absolute acceleration), displacement.png,
- * devices.png (each device's force–stroke loop and its force, required
- * force and voltage against time), energy.png (input, stored, structural
- * damping and device energy against time).  At most six storeys are
- * drawn: the first, the top one and the devices' storeys first.  r must
- * be recorded; unc (recorded, may be NULL) is drawn beside it.  title may
- * be NULL.  Not thread-safe (PLplot). */
+ * atomically: drift.png (inter-storey drift, controlled over
+ * uncontrolled, both peaks marked and given with the reduction),
+ * accel.png (absolute acceleration), displacement.png, devices.png (each
+ * device's force–stroke loop, its force and the LQR required force
+ * against time, its command voltage — for the switching rules its mean
+ * over 0.5 s), energy.png (input, stored, structural damping and device
+ * energy against time).  Every title names the control, the devices'
+ * storeys and the record.  At most six storeys are drawn: the first, the
+ * top one and the devices' storeys first; at most four devices.  r must
+ * be recorded; unc (recorded, may be NULL) is drawn beside it.  record:
+ * the record's name for the titles (may be NULL).  Not thread-safe
+ * (PLplot). */
 int lf_building_plots(const char *dir, const lf_building *b, const lf_building_result *r,
-                      const lf_building_result *unc, const char *title, lf_error *err);
+                      const lf_building_result *unc, const char *record, lf_error *err);
 
 /* ======================================================== the thesis's study */
 
@@ -466,11 +515,22 @@ typedef struct lf_study {
      * uncontrolled storey-1 peak drift [m] */
     double zeta[3], light[2], light_unc_drift1;
     double beta; /* C = beta·K [s] when stiffness-proportional, else NaN */
+    /* the ideal LQR actuators at the three layouts (1, 1–2, 1–3): storey-1
+     * and 3 reductions [%] and the largest actuator force [N]; and one at
+     * storey 1 with the drift weight that brings its peak force to the
+     * force reference (the rating, lqr.force_ref, within 0.5 %) */
+    double active[3][2], active_force[3];
+    double rated_drift_ref, rated_force, rated[2];
+    /* the record scaled so that the uncontrolled building's largest floor
+     * displacement is the thesis's 5 mm target (§5.2): the factor, the
+     * PGA [m/s²] and the passive one-MFD case's reductions [%] */
+    double target_scale, target_pga, target[2];
     double seconds;    /* wall time of the study */
     size_t nruns;      /* building runs made */
     double dt;         /* the step used for the MFD cases [s] */
     double control_dt; /* the controllers' sampling step [s] */
     double drift_ref;  /* the LQR drift weight used [m] */
+    double force_ref;  /* the LQR force weight used [N] (the rating) */
     double k1;         /* storey-1 stiffness, Σ_j K[0][j] [N/m] */
 } lf_study;
 
@@ -478,7 +538,7 @@ typedef struct lf_study {
  * under g: one MFD at storey 1, two at storeys 1 and 2, two at storeys 1
  * and 3; passive (full voltage), clipped and sliding; the MR damper
  * passive and clipped at storey 1; the uncontrolled building; and the
- * sensitivities above (the last, the damping, only when s's C is
+ * sensitivities and the active rows above (the damping only when s's C is
  * classical or stiffness-proportional to 1e-3, as the thesis's is to its
  * printed digits: C is then scaled by 0.1).  mfd must be an MFD, mr an MR damper (both
  * borrowed).  opt: the base options (control, record and storeys ignored;
@@ -489,17 +549,21 @@ int lf_study_thesis(const lf_structure *s, const lf_ground *g, const struct lf_d
 
 void lf_study_free(lf_study *st);
 
-/* Our table beside the thesis's, then why they differ: numbered notes
- * with the figures that support them (the record, Table 2's units, the
- * devices' placement, the unknown Q and R, the controller's unknown lag
- * and gain, the thesis's own inconsistencies). */
+/* Our table beside the thesis's, the ideal LQR actuators, the controls
+ * ranked per layout beside the thesis's ranking, then why they differ:
+ * numbered notes with the figures that support them (the record and its
+ * scaling, Table 2's units, the devices' placement, the unknown Q and R
+ * and what the LQR bounds, the controller's unknown lag and gain, the
+ * damping, the MR damper, the thesis's own inconsistencies). */
 int lf_study_write_text(FILE *fp, const lf_study *st, const lf_ground *g, lf_error *err);
 
 /* {"cases": [{"layout", "damper", "control", "reduction_drift_pct": [s1, s3],
  *   "thesis_pct": [s1, s3], "ground_anchored_pct": [s1, s3], "peak_device_force",
  *   "peak_drift": […]}], "uncontrolled": {"peak_drift", "peak_accel", "peak_disp"},
  *   "mfd_vs_mr_pct": {"passive", "clipped", "thesis_passive", "thesis_clipped"},
- *   "passive_vs_sliding_pct", "sensitivity": {…}, "dt", "seconds"} */
+ *   "passive_vs_sliding_pct", "active": [{"layout", "reduction_drift_pct",
+ *   "peak_force"}], "active_at_rating": {"drift_ref", "peak_force",
+ *   "reduction_drift_pct"}, "sensitivity": {…}, "dt", "seconds"} */
 int lf_study_write_json(FILE *fp, const lf_study *st, lf_error *err);
 
 #ifdef __cplusplus
