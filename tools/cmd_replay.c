@@ -40,24 +40,40 @@ static void help(void)
            tool_data_flags_help);
 }
 
-static int write_csv(const char *path, const lf_history *h, const double *F, const double *z,
-                     lf_error *err)
+/* What the replay's chunks feed: the statistics, the worst residual, the
+ * peak force and the rows of -o, so that no n-long force array is kept
+ * (issue 13) unless --plot needs it. */
+typedef struct sink_ctx {
+    const lf_history *h;
+    lf_replay_acc acc;
+    double rmax, tmax, fpk;
+    FILE *fp;      /* the -o stream, or NULL */
+    double t_sink; /* [s] spent here, not in the replay */
+} sink_ctx;
+
+static int sink(void *ctx, size_t i0, size_t m, const double *F, const double *z, lf_error *err)
 {
-    lf_atomic *a = lf_atomic_open(path, err);
-    FILE *fp;
-    size_t i;
-    if (!a)
-        return LF_ECANTCREAT;
-    fp = lf_atomic_stream(a);
-    fprintf(fp, "time [s],stroke [m],velocity [m/s],force_measured [N],force_model [N],"
-                "residual [N],z [m]\n");
-    for (i = 0; i < h->n; i++) {
+    sink_ctx *c = ctx;
+    const lf_history *h = c->h;
+    double t0 = tool_now();
+    size_t k;
+    (void)err;
+    lf_replay_acc_add(&c->acc, h, i0, m, F);
+    for (k = 0; k < m; k++) {
+        const size_t i = i0 + k;
         if (h->mask && !h->mask[i])
             continue;
-        fprintf(fp, "%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%.10g\n", h->t[i], h->x[i], h->v[i],
-                h->f[i], F[i], h->f[i] - F[i], z[i]);
+        if (fabs(h->f[i] - F[k]) > c->rmax) {
+            c->rmax = fabs(h->f[i] - F[k]);
+            c->tmax = h->t[i];
+        }
+        c->fpk = fmax(c->fpk, fabs(h->f[i]));
+        if (c->fp)
+            fprintf(c->fp, "%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%.10g\n", h->t[i], h->x[i],
+                    lf_history_chord(h, i), h->f[i], F[k], h->f[i] - F[k], z[k]);
     }
-    return lf_atomic_commit(a, err);
+    c->t_sink += tool_now() - t0;
+    return LF_OK;
 }
 
 int cmd_replay(int argc, char **argv)
@@ -70,6 +86,8 @@ int cmd_replay(int argc, char **argv)
     lf_paramset *ps = NULL;
     double *F = NULL, *z = NULL, t0, secs;
     lf_replay_stats st;
+    lf_atomic *ao = NULL;
+    sink_ctx sc = {0};
 
     for (i = 1; i < argc; i++) {
         const char *a = argv[i];
@@ -110,22 +128,54 @@ int cmd_replay(int argc, char **argv)
     ps = tool_params_for_model(params, model, df.quiet, &err);
     if (!ps)
         return tool_fail(&err);
+    /* streamed (no --plot), the base model needs no v array: 8 bytes a
+     * sample less (issue 13) */
+    df.lean = !plot && !ps->model->n_effects;
     if ((rc = tool_load_history(data, &df, 1, &h, &err)) != LF_OK)
         goto fail;
-    F = malloc(h->n * sizeof *F);
-    z = malloc(h->n * sizeof *z);
-    if (!F || !z) {
-        rc = lf_error_set(&err, LF_EINTERNAL, "out of memory");
-        goto fail;
+    sc.h = h;
+    if (out) {
+        if (!(ao = lf_atomic_open(out, &err))) {
+            rc = LF_ECANTCREAT;
+            goto fail;
+        }
+        sc.fp = lf_atomic_stream(ao);
+        fprintf(sc.fp, "time [s],stroke [m],velocity [m/s],force_measured [N],force_model [N],"
+                       "residual [N],z [m]\n");
     }
     t0 = tool_now();
-    if ((rc = lf_replay(ps->model, ps->value, h, F, z, &err)) != LF_OK)
+    if (!plot) {
+        /* in chunks: the model force is never held whole */
+        if ((rc = lf_replay_stream(ps->model, ps->value, h, NULL, sink, &sc, &err)) != LF_OK)
+            goto fail;
+        secs = tool_now() - t0 - sc.t_sink;
+    } else {
+        /* the plot needs the whole force: 16 bytes a sample more */
+        size_t i0;
+        F = malloc(h->n * sizeof *F);
+        z = malloc(h->n * sizeof *z);
+        if (!F || !z) {
+            rc = lf_error_set(&err, LF_EINTERNAL,
+                              "out of memory: --plot holds the model force and z of all %zu "
+                              "samples (16 bytes a sample); replay without --plot streams",
+                              h->n);
+            goto fail;
+        }
+        if ((rc = lf_replay(ps->model, ps->value, h, F, z, &err)) != LF_OK)
+            goto fail;
+        secs = tool_now() - t0;
+        for (i0 = 0; i0 < h->n; i0 += LF_REPLAY_CHUNK)
+            sink(&sc, i0, h->n - i0 < LF_REPLAY_CHUNK ? h->n - i0 : LF_REPLAY_CHUNK, F + i0,
+                 z + i0, &err);
+    }
+    if ((rc = lf_replay_acc_finish(&sc.acc, h, &st, &err)) != LF_OK)
         goto fail;
-    secs = tool_now() - t0;
-    if ((rc = lf_replay_stats_compute(h, F, &st, &err)) != LF_OK)
-        goto fail;
-    if (out && (rc = write_csv(out, h, F, z, &err)) != LF_OK)
-        goto fail;
+    if (ao) {
+        rc = lf_atomic_commit(ao, &err);
+        ao = NULL;
+        if (rc != LF_OK)
+            goto fail;
+    }
     if (plot && (rc = lf_plot_replay(plot, h, F, NULL, &err)) != LF_OK)
         goto fail;
     if (json) {
@@ -137,17 +187,7 @@ int cmd_replay(int argc, char **argv)
                "\"seconds\": %.6g}\n",
                st.n, st.ssr, st.rms, rel, secs);
     } else {
-        double rmax = 0.0, tmax = 0.0, fpk = 0.0;
-        size_t k;
-        for (k = 0; k < h->n; k++) {
-            if (h->mask && !h->mask[k])
-                continue;
-            if (fabs(h->f[k] - F[k]) > rmax) {
-                rmax = fabs(h->f[k] - F[k]);
-                tmax = h->t[k];
-            }
-            fpk = fmax(fpk, fabs(h->f[k]));
-        }
+        const double rmax = sc.rmax, tmax = sc.tmax, fpk = sc.fpk;
         printf("replay of %s with model %s from %s\n", data, ps->model->name, params);
         printf("  samples        %zu of %zu (%.6g s to %.6g s)\n", st.n, h->n, h->t[0],
                h->t[h->n - 1]);
@@ -168,6 +208,8 @@ int cmd_replay(int argc, char **argv)
 fail:
     if (rc != LF_OK)
         tool_fail(&err);
+    if (ao)
+        lf_atomic_abort(ao);
     free(F);
     free(z);
     lf_history_free(h);

@@ -147,6 +147,8 @@ int tool_load_history(const char *path, const tool_data_flags *df, int require_f
     (void)lf_atomic_protect(path, NULL); /* no output of this run may replace it */
     lf_csv_default_options(&opt);
     opt.require_force = require_force;
+    /* --velocity measured fills v: no point in a lean read */
+    opt.lean = df->lean && !(df->velocity && strcmp(df->velocity, "measured") == 0);
     if (df->units && (rc = lf_csv_parse_units_flag(df->units, &opt, &units_store, err)) != LF_OK)
         goto fail;
     h = lf_csv_read(path, &opt, err);

@@ -64,6 +64,8 @@ typedef struct tool_data_flags {
     const char *units;      /* "time=s,stroke=in,force=kip" */
     const char *between;    /* --between smooth|linear (NULL: smooth) */
     int quiet;              /* --quiet: no notes on stderr */
+    int lean;               /* not a flag: the command asks for a lean history
+                               (no v array; replay only, see history.h) */
 } tool_data_flags;
 
 /* Consumes one of --window --max-stroke --smooth --velocity --units

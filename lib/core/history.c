@@ -42,13 +42,43 @@ fail:
     return NULL;
 }
 
+lf_history *lf_history_adopt(size_t n, double *t, double *x, double *f, lf_error *err)
+{
+    lf_history *h = calloc(1, sizeof *h);
+    if (!h || !n) {
+        free(h);
+        free(t);
+        free(x);
+        free(f);
+        lf_error_set(err, n ? LF_EINTERNAL : LF_EDATA,
+                     n ? "out of memory allocating a history of %zu samples"
+                       : "a history of %zu samples", n);
+        return NULL;
+    }
+    h->n = n;
+    h->t = t;
+    h->x = h->x_raw = x; /* one array until the stroke is smoothed */
+    h->f = f;
+    h->between = LF_BETWEEN_SMOOTH;
+    /* calloc: pages are resident only once written */
+    h->v = calloc(n, sizeof(double));
+    h->u = calloc(n, sizeof(double));
+    if (!h->v || !h->u) {
+        lf_history_free(h);
+        lf_error_set(err, LF_EINTERNAL, "out of memory allocating a history of %zu samples", n);
+        return NULL;
+    }
+    return h;
+}
+
 void lf_history_free(lf_history *h)
 {
     if (!h)
         return;
     free(h->t);
+    if (h->x_raw != h->x)
+        free(h->x_raw);
     free(h->x);
-    free(h->x_raw);
     free(h->v);
     free(h->u);
     free(h->f);
@@ -78,7 +108,7 @@ lf_history *lf_history_copy(const lf_history *h, lf_error *err)
     c->x_raw = dup_array(h->x_raw, h->n);
     c->v = dup_array(h->v, h->n);
     c->u = h->u ? dup_array(h->u, h->n) : calloc(h->n ? h->n : 1, sizeof(double));
-    if (!c->t || !c->x || !c->x_raw || !c->v || !c->u)
+    if (!c->t || !c->x || !c->x_raw || (h->v && !c->v) || !c->u)
         goto fail;
     if (h->f && !(c->f = dup_array(h->f, h->n)))
         goto fail;
@@ -110,21 +140,51 @@ int lf_history_difference(lf_history *h, lf_error *err)
     size_t i;
     if (!h || h->n < 2)
         return lf_error_set(err, LF_EDATA, "a history needs at least 2 samples");
-    h->v[0] = 0.0;
+    if (h->v)
+        h->v[0] = 0.0;
     for (i = 1; i < h->n; i++) {
-        double dt = h->t[i] - h->t[i - 1];
+        double dt = h->t[i] - h->t[i - 1], vi;
         if (!(dt > 0.0))
             return lf_error_set(err, LF_EDATA,
                                 "time does not increase at sample %zu (t = %.9g s after %.9g s)",
                                 i + 1, h->t[i], h->t[i - 1]);
-        h->v[i] = (h->x[i] - h->x[i - 1]) / dt;
-        if (!isfinite(h->v[i]))
+        vi = (h->x[i] - h->x[i - 1]) / dt; /* lf_history_chord's expression */
+        if (h->v)
+            h->v[i] = vi;
+        if (!isfinite(vi))
             return lf_error_set(err, LF_EDATA,
                                 "the velocity at sample %zu is not finite (the stroke changes by "
                                 "%.9g m in %.9g s)",
                                 i + 1, h->x[i] - h->x[i - 1], dt);
     }
     return lf_history_slopes(h, err);
+}
+
+/* Rows of the slope system (see lf_history_slopes); i = 0 and i = n-1 are
+ * the not-a-knot end rows. */
+#define SLOPE_BLOCK 4096
+static void slope_row(const lf_history *h, size_t i, double *a, double *b, double *c, double *r)
+{
+    const size_t n = h->n;
+    if (i == 0) {
+        double h0 = h->t[1] - h->t[0], h1 = h->t[2] - h->t[1];
+        *a = 0.0;
+        *b = h1;
+        *c = h0 + h1;
+        *r = ((h0 + 2.0 * (h0 + h1)) * h1 * lf_history_chord(h, 1) + h0 * h0 * lf_history_chord(h, 2)) / (h0 + h1);
+    } else if (i + 1 < n) {
+        double hl = h->t[i] - h->t[i - 1], hr = h->t[i + 1] - h->t[i];
+        *a = hr;
+        *b = 2.0 * (hl + hr);
+        *c = hl;
+        *r = 3.0 * (hr * lf_history_chord(h, i) + hl * lf_history_chord(h, i + 1));
+    } else {
+        double hl = h->t[i - 1] - h->t[i - 2], hr = h->t[i] - h->t[i - 1];
+        *a = hl + hr;
+        *b = hl;
+        *c = 0.0;
+        *r = (hr * hr * lf_history_chord(h, i - 1) + (2.0 * (hl + hr) + hr) * hl * lf_history_chord(h, i)) / (hl + hr);
+    }
 }
 
 int lf_history_slopes(lf_history *h, lf_error *err)
@@ -138,55 +198,69 @@ int lf_history_slopes(lf_history *h, lf_error *err)
      *   h_1·m_0 + (h_0 + h_1)·m_1 = ((h_0 + 2(h_0 + h_1))·h_1·d_0 + h_0²·d_1)/(h_0 + h_1)
      * and its mirror image; solved by the Thomas algorithm.  n = 3: the
      * parabola through the samples; n = 2: the chord. */
-    size_t n, i;
-    double *cp;
+    size_t n, i, nb, b;
+    double *ck, *cp;
     if (!h || h->n < 2 || !h->u)
         return lf_error_set(err, LF_EDATA, "a history needs at least 2 samples");
     n = h->n;
     if (n == 2) {
-        h->u[0] = h->u[1] = h->v[1];
+        h->u[0] = h->u[1] = lf_history_chord(h, 1);
         return LF_OK;
     }
     if (n == 3) {
-        double h0 = h->t[1] - h->t[0], h1 = h->t[2] - h->t[1], d0 = h->v[1], d1 = h->v[2];
+        double h0 = h->t[1] - h->t[0], h1 = h->t[2] - h->t[1], d0 = lf_history_chord(h, 1),
+               d1 = lf_history_chord(h, 2);
         double k = (d1 - d0) / (h0 + h1);
         h->u[0] = d0 - h0 * k;
         h->u[1] = d0 + h0 * k;
         h->u[2] = d1 + h1 * k;
         return LF_OK;
     }
-    cp = malloc(n * sizeof *cp);
-    if (!cp)
+    /* The forward sweep's c' (cp) depends on t alone.  Instead of an
+     * n-long scratch array (8 bytes a sample, issue 13) it is kept at the
+     * first index of every block of SLOPE_BLOCK rows and recomputed block
+     * by block during the back substitution: the same operations in the
+     * same order, so the same bits, for n/SLOPE_BLOCK + SLOPE_BLOCK
+     * doubles of scratch. */
+    nb = (n + SLOPE_BLOCK - 1) / SLOPE_BLOCK;
+    ck = malloc(nb * sizeof *ck);
+    cp = malloc((n < SLOPE_BLOCK ? n : SLOPE_BLOCK) * sizeof *cp);
+    if (!ck || !cp) {
+        free(ck);
+        free(cp);
         return lf_error_set(err, LF_EINTERNAL, "out of memory computing the stroke's slopes");
+    }
     /* forward sweep: row i is  a_i m_{i-1} + b_i m_i + c_i m_{i+1} = r_i */
     {
-        double h0 = h->t[1] - h->t[0], h1 = h->t[2] - h->t[1];
-        double b0 = h1, c0 = h0 + h1;
-        double r0 = ((h0 + 2.0 * (h0 + h1)) * h1 * h->v[1] + h0 * h0 * h->v[2]) / (h0 + h1);
-        cp[0] = c0 / b0;
-        h->u[0] = r0 / b0;
-    }
-    for (i = 1; i < n; i++) {
-        double a, b, c, r, den;
-        if (i + 1 < n) {
-            double hl = h->t[i] - h->t[i - 1], hr = h->t[i + 1] - h->t[i];
-            a = hr;
-            b = 2.0 * (hl + hr);
-            c = hl;
-            r = 3.0 * (hr * h->v[i] + hl * h->v[i + 1]);
-        } else {
-            double hl = h->t[i - 1] - h->t[i - 2], hr = h->t[i] - h->t[i - 1];
-            a = hl + hr;
-            b = hl;
-            c = 0.0;
-            r = (hr * hr * h->v[i - 1] + (2.0 * (hl + hr) + hr) * hl * h->v[i]) / (hl + hr);
+        double a, bb, c, r, cprev;
+        slope_row(h, 0, &a, &bb, &c, &r);
+        cprev = c / bb;
+        ck[0] = cprev;
+        h->u[0] = r / bb;
+        for (i = 1; i < n; i++) {
+            double den;
+            slope_row(h, i, &a, &bb, &c, &r);
+            den = bb - a * cprev;
+            cprev = c / den;
+            if (i % SLOPE_BLOCK == 0)
+                ck[i / SLOPE_BLOCK] = cprev;
+            h->u[i] = (r - a * h->u[i - 1]) / den;
         }
-        den = b - a * cp[i - 1];
-        cp[i] = c / den;
-        h->u[i] = (r - a * h->u[i - 1]) / den;
     }
-    for (i = n - 1; i-- > 0;)
-        h->u[i] -= cp[i] * h->u[i + 1];
+    /* back substitution, block by block from the end */
+    for (b = nb; b-- > 0;) {
+        size_t lo = b * SLOPE_BLOCK, hi = lo + SLOPE_BLOCK < n ? lo + SLOPE_BLOCK : n;
+        cp[0] = ck[b];
+        for (i = lo + 1; i < hi; i++) {
+            double a, bb, c, r;
+            slope_row(h, i, &a, &bb, &c, &r);
+            cp[i - lo] = c / (bb - a * cp[i - lo - 1]);
+        }
+        for (i = hi; i-- > lo;)
+            if (i + 1 < n)
+                h->u[i] -= cp[i - lo] * h->u[i + 1];
+    }
+    free(ck);
     free(cp);
     return LF_OK;
 }
@@ -241,6 +315,8 @@ int lf_history_use_measured_velocity(lf_history *h, lf_error *err)
         return lf_error_set(err, LF_EDATA,
                             "--velocity measured: the data have no velocity column "
                             "(a column named 'velocity' or 'vel' with a unit such as [in/s])");
+    if (!h->v && !(h->v = malloc(h->n * sizeof *h->v)))
+        return lf_error_set(err, LF_EINTERNAL, "out of memory");
     h->v[0] = 0.0;
     for (i = 1; i < h->n; i++) {
         h->v[i] = 0.5 * h->v_meas[i - 1] + 0.5 * h->v_meas[i];
@@ -278,7 +354,8 @@ int lf_history_window(lf_history *h, double t0, double t1, lf_error *err)
                             t0, t1, cnt, h->t[0], h->t[h->n - 1]);
     compact_double(h->t, lo, cnt);
     compact_double(h->x, lo, cnt);
-    compact_double(h->x_raw, lo, cnt);
+    if (h->x_raw != h->x)
+        compact_double(h->x_raw, lo, cnt);
     compact_double(h->v, lo, cnt);
     compact_double(h->u, lo, cnt);
     compact_double(h->f, lo, cnt);
@@ -287,8 +364,10 @@ int lf_history_window(lf_history *h, double t0, double t1, lf_error *err)
     if (h->mask && lo)
         memmove(h->mask, h->mask + lo, cnt);
     h->n = cnt;
-    /* the first kept sample starts at rest by convention */
-    h->v[0] = 0.0;
+    /* the first kept sample starts at rest by convention (a lean history's
+     * chord of sample 0 is 0 already) */
+    if (h->v)
+        h->v[0] = 0.0;
     /* the spline slopes of the kept part */
     return lf_history_slopes(h, err);
 }

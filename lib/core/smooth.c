@@ -84,9 +84,18 @@ int lf_history_smooth(lf_history *h, double width, lf_error *err)
     if (!isfinite(width))
         return lf_error_set(err, LF_EUSAGE, "--smooth: the width must be finite");
     if (width <= 0.0) {
-        memcpy(h->x, h->x_raw, h->n * sizeof(double));
+        if (h->x != h->x_raw)
+            memcpy(h->x, h->x_raw, h->n * sizeof(double));
         h->smooth_width = 0.0;
     } else {
+        if (h->x == h->x_raw) {
+            /* the reader's one stroke array (lf_history_adopt): the
+             * smoothed stroke needs its own */
+            double *x = malloc(h->n * sizeof *x);
+            if (!x)
+                return lf_error_set(err, LF_EINTERNAL, "out of memory smoothing the stroke");
+            h->x = x;
+        }
         local_quadratic(h->t, h->x_raw, h->n, width, h->x);
         h->smooth_width = width;
     }

@@ -24,6 +24,8 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <stdint.h>
+#include <sys/stat.h>
 
 #include "io/input.h"
 #include "io/sha256.h"
@@ -227,6 +229,7 @@ typedef struct {
     /* the data so far */
     double *data[NROLES];
     size_t n, data_cap;
+    size_t cap_hint; /* rows the file can hold at most (count_lines), 0 = unknown */
     size_t first_row_line, prev_line;
     double prev_time_raw;
     char prev_time_text[64];
@@ -615,13 +618,24 @@ static void on_field(void *s, size_t len, void *data)
 
 static int grow_data(reader *r)
 {
-    size_t cap = r->data_cap ? 2 * r->data_cap : 1024;
+    /* the first allocation takes the file's line count (count_lines): one
+     * allocation, no copies; an untouched tail is never resident and is
+     * trimmed at the end */
+    size_t cap = r->data_cap ? 2 * r->data_cap : (r->cap_hint > 1024 ? r->cap_hint : 1024);
     int role;
+    if (cap > SIZE_MAX / 2 / sizeof(double))
+        cap = r->data_cap + 1;
     for (role = 0; role < NROLES; role++) {
         double *tmp;
         if (r->role_col[role] == NONE)
             continue;
-        tmp = realloc(r->data[role], cap * sizeof *tmp);
+        tmp = cap * sizeof *tmp / sizeof *tmp == cap ? realloc(r->data[role], cap * sizeof *tmp)
+                                                    : NULL;
+        if (!tmp && !r->data_cap && cap > 1024) {
+            /* a bound far above the rows (a file of blank lines): grow instead */
+            r->cap_hint = 0;
+            return grow_data(r);
+        }
         if (!tmp) {
             fail_at(r, 0, 0, LF_EINTERNAL, "out of memory after %zu rows", r->n);
             return -1;
@@ -832,6 +846,41 @@ static void describe_columns(const reader *r, char *buf, size_t size)
     }
 }
 
+/* An upper bound on the rows of a regular file, for sizing the columns
+ * once: growing three arrays by doubling copies them in the heap and the
+ * peak was twice the data (issue 13).  Lines end at '\n' or a lone '\r';
+ * a bound from either count + 1 holds.  Reads the file and rewinds it;
+ * 0 (unknown: grow as we go) for a pipe or when anything fails, and the
+ * bound is only a hint (a file that grows in between still reads). */
+static size_t count_lines(FILE *fp, unsigned char *buf)
+{
+    struct stat st;
+    size_t got, nl = 0, cr = 0;
+    if (fstat(fileno(fp), &st) != 0 || !S_ISREG(st.st_mode) || st.st_size <= 0)
+        return 0;
+    while ((got = fread(buf, 1, CSV_READ_CHUNK, fp)) > 0) {
+        const unsigned char *p = buf, *end = buf + got, *q;
+        while ((q = memchr(p, '\n', (size_t)(end - p))) != NULL)
+            nl++, p = q + 1;
+        for (p = buf; (q = memchr(p, '\r', (size_t)(end - p))) != NULL; p = q + 1)
+            cr++;
+    }
+    if (ferror(fp) || fseek(fp, 0L, SEEK_SET) != 0) {
+        clearerr(fp);
+        if (fseek(fp, 0L, SEEK_SET) != 0)
+            return (size_t)-1; /* cannot rewind: caller fails the read */
+        return 0;
+    }
+    return (nl > cr ? nl : cr) + 1;
+}
+
+/* realloc to exactly n doubles; the block as it is when that fails */
+static double *shrink(double *a, size_t n)
+{
+    double *b = n ? realloc(a, n * sizeof *a) : NULL;
+    return b ? b : a;
+}
+
 static lf_history *build_history(reader *r, const char *sha)
 {
     lf_history *h;
@@ -839,16 +888,24 @@ static lf_history *build_history(reader *r, const char *sha)
     int has_force = r->role_col[R_FORCE] != NONE;
     lf_error e;
 
-    h = lf_history_alloc(n, has_force, r->err);
+    /* hand the reader's arrays over, trimmed to n, instead of copying
+     * them: the copy doubled the peak (issue 13) */
+    {
+        double *t = shrink(r->data[R_TIME], n), *x = shrink(r->data[R_STROKE], n);
+        double *f = has_force ? shrink(r->data[R_FORCE], n) : NULL;
+        r->data[R_TIME] = r->data[R_STROKE] = NULL;
+        if (has_force)
+            r->data[R_FORCE] = NULL;
+        h = lf_history_adopt(n, t, x, f, r->err);
+        if (h && r->opt->lean) {
+            free(h->v); /* never written: never resident */
+            h->v = NULL;
+        }
+    }
     if (!h) {
         r->status = LF_EINTERNAL;
         return NULL;
     }
-    memcpy(h->t, r->data[R_TIME], n * sizeof(double));
-    memcpy(h->x, r->data[R_STROKE], n * sizeof(double));
-    memcpy(h->x_raw, r->data[R_STROKE], n * sizeof(double));
-    if (has_force)
-        memcpy(h->f, r->data[R_FORCE], n * sizeof(double));
     if (r->role_col[R_VOLT] != NONE) {
         h->volt = r->data[R_VOLT]; /* hand over the array */
         r->data[R_VOLT] = NULL;
@@ -937,6 +994,11 @@ lf_history *lf_csv_read(const char *path, const lf_csv_options *opt, lf_error *e
         goto fail;
     }
 
+    r.cap_hint = count_lines(fp, chunk);
+    if (r.cap_hint == (size_t)-1) {
+        fail_at(&r, 0, 0, LF_ENOINPUT, "read error: cannot rewind the file");
+        goto fail;
+    }
     while ((got = fread(chunk, 1, CSV_READ_CHUNK, fp)) > 0) {
         const unsigned char *p = chunk, *end = chunk + got;
         lf_sha256_update(&sha, chunk, got);

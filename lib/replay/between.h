@@ -232,6 +232,14 @@ void lf_replay_resolve(const struct lf_history *h, const struct lf_replay_option
  * p: base parameters (LF_P_* order); t, v, u: the history's arrays. */
 void lf_kernel_s_replay(const double *p, const double *t, const double *v, const double *u,
                         size_t n, const lf_bt_opts *o, double *force, double *zout);
+/* Samples a..b-1 of lf_kernel_s_replay (b <= n): v[i - a] the chord
+ * velocity of sample i (v = the whole array + a; t, u whole arrays),
+ * force[i - a], zout[i - a];
+ * *zstate is z at sample a-1 on entry (ignored for a = 0), z at sample b-1
+ * on return.  Chunks in sequence give the bits of one whole replay. */
+void lf_kernel_s_replay_part(const double *p, const double *t, const double *v,
+                             const double *u, size_t a, size_t b, const lf_bt_opts *o,
+                             double *zstate, double *force, double *zout);
 double lf_kernel_s_ssr(const double *p, const double *t, const double *v, const double *u,
                        const double *f, const unsigned char *mask, size_t n,
                        const lf_bt_opts *o);

@@ -70,36 +70,49 @@ LF_CLONES static void prepare_full(const double *restrict p, const double *restr
     }
 }
 
-void lf_kernel_replay(const double *p, const double *t, const double *v, size_t n,
-                      double *force, double *zout)
+void lf_kernel_replay_part(const double *p, const double *t, const double *v, size_t a,
+                           size_t b, double *zstate, double *force, double *zout)
 {
     double E[LF_BLOCK], C[LF_BLOCK], A[LF_BLOCK], Z[LF_BLOCK];
     const double s0 = p[LF_P_SIGMA0], s1 = p[LF_P_SIGMA1], s2 = p[LF_P_SIGMA2];
-    double z = 0.0;
+    double z = *zstate;
+    const size_t a0 = a; /* force and zout are indexed from a0 */
     size_t i0, j;
-    if (!n)
+    if (a >= b)
         return;
-    force[0] = s2 * v[0];
-    if (zout)
-        zout[0] = 0.0;
-    for (i0 = 1; i0 < n; i0 += LF_BLOCK) {
-        size_t m = n - i0 < LF_BLOCK ? n - i0 : LF_BLOCK;
-        prepare(p, t + i0 - 1, v + i0, m, E, C, A, Z);
+    if (a == 0) {
+        force[0] = s2 * v[0];
+        if (zout)
+            zout[0] = 0.0;
+        z = 0.0;
+        a = 1;
+    }
+    for (i0 = a; i0 < b; i0 += LF_BLOCK) {
+        size_t m = b - i0 < LF_BLOCK ? b - i0 : LF_BLOCK;
+        double zz = z;
+        prepare(p, t + i0 - 1, v + (i0 - a0), m, E, C, A, Z);
         for (j = 0; j < m; j++) {
             double zdot;
             z = E[j] * z + C[j];
             zdot = A[j] * (Z[j] - z);
-            force[i0 + j] = s0 * z + s1 * zdot + s2 * v[i0 + j];
+            force[i0 + j - a0] = s0 * z + s1 * zdot + s2 * v[i0 + j - a0];
         }
         if (zout) {
             /* recompute z for the block (cheap) rather than slow the loop */
-            double zz = i0 > 1 ? zout[i0 - 1] : 0.0;
             for (j = 0; j < m; j++) {
                 zz = E[j] * zz + C[j];
-                zout[i0 + j] = zz;
+                zout[i0 + j - a0] = zz;
             }
         }
     }
+    *zstate = z;
+}
+
+void lf_kernel_replay(const double *p, const double *t, const double *v, size_t n,
+                      double *force, double *zout)
+{
+    double z = 0.0;
+    lf_kernel_replay_part(p, t, v, 0, n, &z, force, zout);
 }
 
 double lf_kernel_ssr(const double *p, const double *t, const double *v, const double *f,

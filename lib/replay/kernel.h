@@ -56,6 +56,13 @@ double lf_exp_nonpos(double x);
 void lf_kernel_replay(const double *p, const double *t, const double *v, size_t n,
                       double *force, double *zout);
 
+/* Samples a..b-1 of lf_kernel_replay (b <= n): v[i - a] is the velocity
+ * of sample i (v = the whole array + a), force[i - a] (and zout[i - a]); *zstate is z at sample a-1 on entry (ignored for a = 0)
+ * and z at sample b-1 on return.  Chunks in sequence give the bits of one
+ * whole replay (each interval is prepared from its own samples only). */
+void lf_kernel_replay_part(const double *p, const double *t, const double *v, size_t a,
+                           size_t b, double *zstate, double *force, double *zout);
+
 /* Σ mask·(f − F)² without storing F (mask may be NULL). */
 double lf_kernel_ssr(const double *p, const double *t, const double *v, const double *f,
                      const unsigned char *mask, size_t n);

@@ -463,32 +463,46 @@ static void fix_flagged(const double *p, const double *tb, const double *vb, con
 
 /* ---- the kernels ------------------------------------------------------ */
 
-void lf_kernel_s_replay(const double *p, const double *t, const double *v, const double *u,
-                        size_t n, const lf_bt_opts *o, double *force, double *zout)
+void lf_kernel_s_replay_part(const double *p, const double *t, const double *v,
+                             const double *u, size_t a, size_t b, const lf_bt_opts *o,
+                             double *zstate, double *force, double *zout)
 {
     double E[LF_BLOCK], C[LF_BLOCK], K[LF_BLOCK], G[LF_BLOCK + 1], IG[LF_BLOCK + 1];
     double FL[LF_BLOCK];
     const double s0 = p[LF_P_SIGMA0], s1 = p[LF_P_SIGMA1], s2 = p[LF_P_SIGMA2];
-    double z = 0.0;
+    double z = *zstate;
+    const size_t a0 = a; /* force and zout are indexed from a0 */
     size_t i0, j;
-    if (!n)
+    if (a >= b)
         return;
-    force[0] = (s1 + s2) * u[0];
-    if (zout)
-        zout[0] = 0.0;
-    for (i0 = 1; i0 < n; i0 += LF_BLOCK) {
-        size_t m = n - i0 < LF_BLOCK ? n - i0 : LF_BLOCK;
-        const double *tb = t + i0 - 1, *vb = v + i0, *ub = u + i0 - 1;
+    if (a == 0) {
+        force[0] = (s1 + s2) * u[0];
+        if (zout)
+            zout[0] = 0.0;
+        z = 0.0;
+        a = 1;
+    }
+    for (i0 = a; i0 < b; i0 += LF_BLOCK) {
+        size_t m = b - i0 < LF_BLOCK ? b - i0 : LF_BLOCK;
+        const double *tb = t + i0 - 1, *vb = v + (i0 - a0), *ub = u + i0 - 1;
         prepare(p, tb, vb, ub, m, o->tol, E, C, K, G, IG, FL);
         fix_flagged(p, tb, vb, ub, m, o, FL, E, C, NULL, NULL);
         for (j = 0; j < m; j++) {
             const double ui = u[i0 + j];
             z = E[j] * z + C[j];
-            force[i0 + j] = s0 * z + s1 * (ui - K[j] * z) + s2 * ui;
+            force[i0 + j - a0] = s0 * z + s1 * (ui - K[j] * z) + s2 * ui;
             if (zout)
-                zout[i0 + j] = z;
+                zout[i0 + j - a0] = z;
         }
     }
+    *zstate = z;
+}
+
+void lf_kernel_s_replay(const double *p, const double *t, const double *v, const double *u,
+                        size_t n, const lf_bt_opts *o, double *force, double *zout)
+{
+    double z = 0.0;
+    lf_kernel_s_replay_part(p, t, v, u, 0, n, o, &z, force, zout);
 }
 
 double lf_kernel_s_ssr(const double *p, const double *t, const double *v, const double *u,

@@ -60,6 +60,9 @@ typedef struct lf_csv_options {
     const char *velocity_unit;
     int require_force;   /* non-zero: a force column must exist */
     size_t max_line;     /* longest line accepted [bytes]; 0 = 1 MiB */
+    int lean;            /* non-zero: a history without the v array (v = NULL,
+                            8 bytes a sample less; see history.h "lean"); only
+                            for lf_replay_stream.  Default 0 */
 } lf_csv_options;
 
 /* Fills *opt with the defaults (no unit overrides, force required, 1 MiB). */

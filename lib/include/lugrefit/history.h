@@ -42,11 +42,23 @@ typedef enum lf_between {
     LF_BETWEEN_LINEAR = 1  /* straight line, velocity held over the interval */
 } lf_between;
 
+/* Lean histories (issue 13: 10^7 samples in bounded memory).  A history
+ * read with lf_csv_options.lean has v == NULL: the chord velocity of each
+ * interval is computed when needed, by lf_history_chord, bit for bit the
+ * value lf_history_difference would have stored.  lf_history_difference,
+ * lf_history_slopes, lf_history_smooth, lf_history_window,
+ * lf_history_max_stroke, lf_history_set_between and
+ * lf_history_use_measured_velocity (which allocates v: no longer lean)
+ * accept one; of the replay, lf_replay_stream only (lf_replay_opt and
+ * lf_replay_ssr return LF_EUSAGE).  Nothing else may be given one. */
 typedef struct lf_history {
     size_t n;             /* number of samples (>= 2 for a usable history) */
     double *t;            /* [s], strictly increasing */
     double *x;            /* [m], stroke used for the velocity (smoothed if asked) */
-    double *x_raw;        /* [m], stroke as measured (== x values when not smoothed) */
+    double *x_raw;        /* [m], stroke as measured (== x values when not smoothed;
+                             in a history from lf_history_adopt, the very same array
+                             as x until lf_history_smooth gives x its own: write a
+                             stroke through x_raw and lf_history_smooth, never x) */
     double *v;            /* [m/s], see the convention above */
     double *f;            /* [N], measured force; NULL when the history has none */
     double *volt;         /* [V], command voltage; NULL when absent */
@@ -66,10 +78,19 @@ typedef struct lf_history {
  * Free with lf_history_free. */
 lf_history *lf_history_alloc(size_t n, int with_force, lf_error *err);
 
+/* Builds a history of n samples around arrays the caller allocated with
+ * malloc (each of n doubles): takes ownership of t [s], x [m] and f [N]
+ * (f may be NULL), whatever the outcome.  x becomes both x and x_raw (one
+ * array: 8 bytes a sample less, issue 13); v and u are allocated zeroed,
+ * to be filled by lf_history_difference.  NULL (err filled) on n = 0 or
+ * allocation failure. */
+lf_history *lf_history_adopt(size_t n, double *t, double *x, double *f, lf_error *err);
+
 /* Frees everything the history owns.  NULL is a no-op. */
 void lf_history_free(lf_history *h);
 
-/* Deep copy; NULL on failure. */
+/* Deep copy (x and x_raw always separate arrays in the copy); NULL on
+ * failure. */
 lf_history *lf_history_copy(const lf_history *h, lf_error *err);
 
 /* Recomputes v from x by differencing (the default convention), then u
@@ -80,7 +101,7 @@ int lf_history_difference(lf_history *h, lf_error *err);
 /* Recomputes u from t and the chord velocities v[1..n-1]: the slopes of
  * the C² cubic spline whose interval means are v (not-a-knot end
  * conditions: a cubic stroke is reproduced exactly; n = 3: the parabola,
- * n = 2: u = v[1]).  O(n), one scratch array.  Call it after changing v by
+ * n = 2: u = v[1]).  O(n) time, O(n/4096 + 4096) scratch.  Call it after changing v by
  * hand.  LF_EDATA for n < 2, LF_EINTERNAL out of memory. */
 int lf_history_slopes(lf_history *h, lf_error *err);
 
@@ -94,6 +115,16 @@ int lf_between_parse(const char *name, lf_between *out, lf_error *err);
 
 /* "smooth" or "linear" (static). */
 const char *lf_between_name(lf_between between);
+
+/* v[i] of the history, stored or (lean history) computed from t and x:
+ * 0 for i = 0, else (x[i] − x[i−1]) / (t[i] − t[i−1]) (with v stored:
+ * whatever v holds).  h must not be NULL, i < h->n. */
+static inline double lf_history_chord(const lf_history *h, size_t i)
+{
+    if (h->v)
+        return h->v[i];
+    return i ? (h->x[i] - h->x[i - 1]) / (h->t[i] - h->t[i - 1]) : 0.0;
+}
 
 /* Number of samples that count in objectives (mask == NULL: n). */
 size_t lf_history_count(const lf_history *h);

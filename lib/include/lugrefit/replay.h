@@ -97,6 +97,40 @@ typedef struct lf_replay_stats {
 int lf_replay_stats_compute(const lf_history *h, const double *force_model,
                             lf_replay_stats *st, lf_error *err);
 
+/* The same statistics summed chunk by chunk (lf_replay_stream): zero an
+ * lf_replay_acc, add consecutive chunks (force_chunk[k] is the model force
+ * of sample i0 + k, k < m, i0 + m <= h->n), then finish.  Chunks added in
+ * order 0..n-1 give the bits of lf_replay_stats_compute.  finish fails as
+ * lf_replay_stats_compute does; LF_EDATA if h has no measured force. */
+typedef struct lf_replay_acc {
+    size_t n;  /* samples that counted so far */
+    double ssr; /* [N²] */
+    double ff;  /* Σ f_meas² [N²] */
+} lf_replay_acc;
+void lf_replay_acc_add(lf_replay_acc *a, const lf_history *h, size_t i0, size_t m,
+                       const double *force_chunk);
+int lf_replay_acc_finish(const lf_replay_acc *a, const lf_history *h, lf_replay_stats *st,
+                         lf_error *err);
+
+/* The replay in chunks, for records too long to hold the model force
+ * whole (issue 13: 10^7 samples).  sink(ctx, i0, m, force, z, err) is
+ * called for consecutive chunks of at most LF_REPLAY_CHUNK samples, i0 =
+ * 0, LF_REPLAY_CHUNK, ...: force[k], z[k] are the model force [N] and
+ * bristle deflection [m] of sample i0 + k, valid during the call only;
+ * a non-zero return (an lf_status, err filled) stops the replay and is
+ * returned.  The values are bit for bit those of lf_replay_opt.
+ * Memory: O(LF_REPLAY_CHUNK) for the base model; a model with effects
+ * cannot be stepped in pieces (its effects see the whole history) and
+ * holds the force and z of all n samples (16 bytes a sample).  Checks and
+ * errors as lf_replay_opt (a non-finite sample ends the replay before its
+ * chunk reaches the sink). */
+#define LF_REPLAY_CHUNK 65536
+typedef int (*lf_replay_sink)(void *ctx, size_t i0, size_t m, const double *force,
+                              const double *z, lf_error *err);
+int lf_replay_stream(const lf_model *m, const double *p, const lf_history *h,
+                     const lf_replay_options *opt, lf_replay_sink sink, void *ctx,
+                     lf_error *err);
+
 /* Model force and its forward sensitivities (the Jacobian of the force
  * with respect to the parameters), from the same recurrence as the replay.
  * force: h->n values [N]; dF: row-major h->n × m->np, dF[i*np + j] =
