@@ -50,6 +50,75 @@ static void test_window_and_max_stroke(void **state)
     lf_history_free(h);
 }
 
+/* The slopes with the checkpointed scratch (issue 13) are the bits of the
+ * textbook Thomas solve with an n-long scratch array (written here from
+ * the system in history.c), over many blocks and irregular steps; a lean
+ * history (no v: chords computed) gives the same bits; lf_history_adopt
+ * shares x and x_raw until lf_history_smooth parts them. */
+static void test_slopes_checkpointed_and_lean(void **state)
+{
+    const size_t n = 20011; /* five blocks of 4096 and a tail */
+    lf_history *h = lf_history_alloc(n, 1, NULL), *g;
+    double *cp = malloc(n * sizeof *cp), *u = malloc(n * sizeof *u), *t, *x, *f;
+    size_t i;
+    (void)state;
+    assert_non_null(h);
+    for (i = 0; i < n; i++) {
+        h->t[i] = 1e-3 * (double)i + 2e-4 * sin(0.37 * (double)i) * 1e-3;
+        h->x[i] = h->x_raw[i] = 0.005 * sin(2.0 * M_PI * 0.41 * h->t[i]) + 1e-6 * cos((double)i);
+    }
+    assert_int_equal(lf_history_difference(h, NULL), LF_OK);
+    {
+        const double *T = h->t, *V = h->v;
+        double h0 = T[1] - T[0], h1 = T[2] - T[1];
+        cp[0] = (h0 + h1) / h1;
+        u[0] = ((h0 + 2.0 * (h0 + h1)) * h1 * V[1] + h0 * h0 * V[2]) / (h0 + h1) / h1;
+        for (i = 1; i < n; i++) {
+            double a, b, c, r, den;
+            if (i + 1 < n) {
+                double hl = T[i] - T[i - 1], hr = T[i + 1] - T[i];
+                a = hr, b = 2.0 * (hl + hr), c = hl, r = 3.0 * (hr * V[i] + hl * V[i + 1]);
+            } else {
+                double hl = T[i - 1] - T[i - 2], hr = T[i] - T[i - 1];
+                a = hl + hr, b = hl, c = 0.0;
+                r = (hr * hr * V[i - 1] + (2.0 * (hl + hr) + hr) * hl * V[i]) / (hl + hr);
+            }
+            den = b - a * cp[i - 1];
+            cp[i] = c / den;
+            u[i] = (r - a * u[i - 1]) / den;
+        }
+        for (i = n - 1; i-- > 0;)
+            u[i] -= cp[i] * u[i + 1];
+    }
+    for (i = 0; i < n; i++)
+        if (memcmp(&u[i], &h->u[i], sizeof u[i]) != 0)
+            fail_msg("slope %zu: %.17g against the textbook %.17g", i, h->u[i], u[i]);
+    /* the same samples as a lean history built by adoption */
+    t = malloc(n * sizeof *t), x = malloc(n * sizeof *x), f = malloc(n * sizeof *f);
+    memcpy(t, h->t, n * sizeof *t);
+    memcpy(x, h->x, n * sizeof *x);
+    memset(f, 0, n * sizeof *f);
+    g = lf_history_adopt(n, t, x, f, NULL);
+    assert_non_null(g);
+    assert_ptr_equal(g->x, g->x_raw);
+    free(g->v);
+    g->v = NULL;
+    assert_int_equal(lf_history_difference(g, NULL), LF_OK);
+    assert_memory_equal(g->u, h->u, n * sizeof *u);
+    for (i = 0; i < n; i++)
+        assert_memory_equal(&h->v[i], &(double){lf_history_chord(g, i)}, sizeof(double));
+    /* smoothing gives x its own array; the raw stroke stays */
+    assert_int_equal(lf_history_smooth(g, 0.01, NULL), LF_OK);
+    assert_ptr_not_equal(g->x, g->x_raw);
+    assert_memory_equal(g->x_raw, h->x_raw, n * sizeof(double));
+    assert_int_equal(lf_history_smooth(g, 0.0, NULL), LF_OK);
+    assert_memory_equal(g->x, h->x_raw, n * sizeof(double));
+    lf_history_free(g);
+    lf_history_free(h);
+    free(cp);
+    free(u);
+}
+
 static void test_time_must_increase(void **state)
 {
     lf_history *h = ramp(10);
@@ -235,6 +304,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_window_and_max_stroke),
         cmocka_unit_test(test_time_must_increase),
+        cmocka_unit_test(test_slopes_checkpointed_and_lean),
         cmocka_unit_test(test_measured_velocity),
         cmocka_unit_test(test_smoothing_is_zero_phase_and_keeps_quadratics),
         cmocka_unit_test(test_stroke_quality_finds_quantum_and_noise),
