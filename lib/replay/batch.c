@@ -148,6 +148,8 @@ int lf_replay_ssr_batch_opt(const lf_model *m, const double *P, size_t nsets,
         return lf_error_set(err, LF_EINTERNAL, "lf_replay_ssr_batch: NULL argument");
     if (!h->f)
         return lf_error_set(err, LF_EDATA, "the history has no measured force");
+    if (!h->v)
+        return lf_error_set(err, LF_EUSAGE, "lf_replay_ssr_batch: a lean history (no v)");
     lf_replay_resolve(h, opt, &rm);
     for (k = 0; k < nsets; k++)
         ssr[k] = NAN;
@@ -234,6 +236,8 @@ int lf_replay_vp_sums_batch(const lf_model *m, const double *P, size_t nsets,
         return lf_error_set(err, LF_EINTERNAL, "lf_replay_vp_sums_batch: NULL argument");
     if (!h->f)
         return lf_error_set(err, LF_EDATA, "the history has no measured force");
+    if (!h->v)
+        return lf_error_set(err, LF_EUSAGE, "lf_replay_vp_sums_batch: a lean history (no v)");
     lf_replay_resolve(h, opt, &rm);
     for (k = 0; k < 6 * nsets; k++)
         sums[k] = NAN;
