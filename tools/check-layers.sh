@@ -12,12 +12,12 @@ cd "$SRC/lib" || exit 2
 
 # The floors, lowest first (the pipeline's order: the data, the model, its
 # replay, the objective, the solvers, the diagnosis, what is built on them).
-FLOORS="core model io replay objective fit diagnose synth device building report bench"
+FLOORS="core model io replay objective fit diagnose synth device building report batch bench"
 
 # public header -> the folder that implements it
 owner() {
     case $1 in
-    status.h | history.h | api.h | modules.h) echo core ;;
+    status.h | history.h | api.h | modules.h | threads.h) echo core ;;
     model.h | effect.h) echo model ;;
     units.h | csv.h | params.h | atomic.h) echo io ;;
     replay.h) echo replay ;;
@@ -28,6 +28,7 @@ owner() {
     device.h | export.h) echo device ;;
     building.h | ground.h) echo building ;;
     report.h) echo report ;;
+    batch.h) echo batch ;;
     bench.h) echo bench ;;
     *) echo "?" ;;
     esac

@@ -133,7 +133,9 @@ static int is_current(const item *it, const lf_model *m)
     int ok;
     if (stat(it->out_d, &st) != 0 || !S_ISREG(st.st_mode))
         return 0;
-    if (!(ps = tool_params_read(it->out_p, &err)))
+    /* a result of an earlier run, about to be replaced if it is not
+     * current: read, not protected as an input (tool_params_read would) */
+    if (!(ps = lf_paramset_read_with(tool_registry(), it->out_p, &err)))
         return 0;
     ok = strcmp(ps->model->name, m->name) == 0 && ps->ndata == 1 &&
          lf_batch_file_sha256(it->csv, hex, &err) == LF_OK &&

@@ -199,7 +199,24 @@ int lf_report_surface_json(FILE *fp, const lf_scan_result *r, lf_error *err)
     grid = json_object();
     held = json_object();
     minima = json_array();
-    ssr = json_nested(r, 0, &cell);
+    if (r->ndim > 2) {
+        ssr = json_nested(r, 0, &cell);
+    } else {
+        /* one and two axes: rows of n1 values (one value a row for one axis) */
+        size_t i, j;
+        int oom = !(ssr = json_array());
+        for (i = 0; !oom && i < r->n0; i++) {
+            json_t *row = json_array();
+            oom |= !row;
+            for (j = 0; !oom && j < r->n1; j++)
+                oom |= json_array_append_new(row, lf_json_number(r->ssr[i * r->n1 + j])) != 0;
+            oom |= !row || json_array_append_new(ssr, row) != 0;
+        }
+        if (oom) {
+            json_decref(ssr);
+            ssr = NULL;
+        }
+    }
     bad = !root || !grid || !held || !ssr || !minima;
     if (bad) {
         json_decref(root);

@@ -231,8 +231,10 @@ wait $pid 2>/dev/null
 left=$(ls grid.csv.lugrefit-$pid-*.tmp 2>/dev/null | wc -l)
 check_eval "SIGKILL: the leftover is named grid.csv.lugrefit-$pid-XXXXXX.tmp" '[ "$left" = 1 ]'
 echo stale > other.csv.lugrefit-999999999-abcdef.tmp
-# ... which the next run writing grid.csv removes (its process is gone)
-"$BIN" surface d.csv --params p.json --vary Fc=4e4:6e4:3 -o grid.csv --quiet > /dev/null 2>&1
+# ... which the next run writing grid.csv removes (its process is gone);
+# the killed scan also left its checkpoint grid.csv.partial, which a
+# different scan refuses unless --restart
+"$BIN" surface d.csv --params p.json --vary Fc=4e4:6e4:3 -o grid.csv --restart --quiet > /dev/null 2>&1
 check_eval "the next run writing grid.csv removes it" \
   '[ -s grid.csv ] && [ -z "$(ls grid.csv.lugrefit-*.tmp 2>/dev/null)" ]'
 check_eval "... and leaves another output's files alone" '[ -e other.csv.lugrefit-999999999-abcdef.tmp ]'
