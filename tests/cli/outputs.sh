@@ -202,41 +202,45 @@ check_eval "file-size limit (SIGXFSZ): killed by the signal (exit $rc), old file
 # signals: the temporary file of an output being written is removed
 # (env --default-signal: a background job of a script starts with SIGINT
 # ignored, and lugrefit leaves an ignored signal ignored)
-"$BIN" synth --params p.json --duration 60 --rate 1000 --seed 2 -o long.csv 2>/dev/null
-# starts a long surface -o grid.csv in the background (pid) and waits until
+# A long write: replay -o of 2,000,000 samples, whose output file is open
+# (as its temporary file) from the start and written row by row while the
+# replay streams.  (A surface no longer serves: it creates its output only
+# once the grid is done, and keeps its checkpoint meanwhile.)
+"$BIN" synth --params p.json --duration 2000 --rate 1000 --seed 2 --truth-model zoh \
+  -o long.csv --quiet 2>/dev/null
+rm -f long.truth.json
+# starts a long replay -o rows.csv in the background (pid) and waits until
 # its temporary file exists
 start_long_write() {
-  env --default-signal=INT "$BIN" surface long.csv --params p.json --vary Fc=3e4:7e4:400 \
-    --vary vs=1e-4:1e-1:400:log -o grid.csv --quiet > /dev/null 2>&1 &
+  env --default-signal=INT "$BIN" replay long.csv --params p.json -o rows.csv --quiet \
+    > /dev/null 2>&1 &
   pid=$!
   for _ in $(seq 1 400); do
-    ls grid.csv.lugrefit-*.tmp > /dev/null 2>&1 && break
+    ls rows.csv.lugrefit-*.tmp > /dev/null 2>&1 && break
     sleep 0.05
   done
 }
 for sig in INT TERM HUP; do
-  rm -f grid.csv
+  rm -f rows.csv
   start_long_write
-  seen=$(ls grid.csv.lugrefit-*.tmp 2>/dev/null | wc -l)
+  seen=$(ls rows.csv.lugrefit-*.tmp 2>/dev/null | wc -l)
   kill -s "$sig" $pid
   wait $pid
   rc=$?
-  check_eval "SIG$sig during surface -o: the run ends by the signal (exit $rc), its temporary file ($seen seen) is gone" \
-    '[ "$seen" = 1 ] && [ "$rc" -gt 128 ] && no_leftovers . && [ ! -e grid.csv ]'
+  check_eval "SIG$sig during replay -o: the run ends by the signal (exit $rc), its temporary file ($seen seen) is gone" \
+    '[ "$seen" = 1 ] && [ "$rc" -gt 128 ] && no_leftovers . && [ ! -e rows.csv ]'
 done
 # a killed run (SIGKILL cannot be caught) leaves a recognisable file ...
 start_long_write
 kill -s KILL $pid
 wait $pid 2>/dev/null
-left=$(ls grid.csv.lugrefit-$pid-*.tmp 2>/dev/null | wc -l)
-check_eval "SIGKILL: the leftover is named grid.csv.lugrefit-$pid-XXXXXX.tmp" '[ "$left" = 1 ]'
+left=$(ls rows.csv.lugrefit-$pid-*.tmp 2>/dev/null | wc -l)
+check_eval "SIGKILL: the leftover is named rows.csv.lugrefit-$pid-XXXXXX.tmp" '[ "$left" = 1 ]'
 echo stale > other.csv.lugrefit-999999999-abcdef.tmp
-# ... which the next run writing grid.csv removes (its process is gone);
-# the killed scan also left its checkpoint grid.csv.partial, which a
-# different scan refuses unless --restart
-"$BIN" surface d.csv --params p.json --vary Fc=4e4:6e4:3 -o grid.csv --restart --quiet > /dev/null 2>&1
-check_eval "the next run writing grid.csv removes it" \
-  '[ -s grid.csv ] && [ -z "$(ls grid.csv.lugrefit-*.tmp 2>/dev/null)" ]'
+# ... which the next run writing rows.csv removes (its process is gone)
+"$BIN" replay d.csv --params p.json -o rows.csv --quiet > /dev/null 2>&1
+check_eval "the next run writing rows.csv removes it" \
+  '[ -s rows.csv ] && [ -z "$(ls rows.csv.lugrefit-*.tmp 2>/dev/null)" ]'
 check_eval "... and leaves another output's files alone" '[ -e other.csv.lugrefit-999999999-abcdef.tmp ]'
 rm -f other.csv.lugrefit-999999999-abcdef.tmp
 
