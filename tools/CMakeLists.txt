@@ -29,6 +29,19 @@ target_compile_definitions(lugrefit_cli PRIVATE
   LF_CLI_SONAME="liblugrefit-cli.so.${PROJECT_VERSION_MAJOR}")
 target_link_libraries(lugrefit_cli PRIVATE lugrefit_warnings ${CMAKE_DL_LIBS})
 target_link_options(lugrefit_cli PRIVATE -Wl,--as-needed -Wl,-O1)
+if(LUGREFIT_SANITIZE AND OpenMP_C_FOUND)
+  # LeakSanitizer cannot stop the OpenMP runtime's threads at exit when that
+  # runtime came in by dlopen (with the commands library): its tracer faults.
+  # A sanitizer build's launcher therefore loads the runtime at start-up;
+  # a normal build's launcher links libc alone.
+  # (one linker argument, so that CMake cannot move the library out of the
+  # --no-as-needed stretch)
+  foreach(lib ${OpenMP_C_LIBRARIES})
+    if(lib MATCHES "\\.so$")
+      target_link_libraries(lugrefit_cli PRIVATE "-Wl,--no-as-needed,${lib},--as-needed")
+    endif()
+  endforeach()
+endif()
 add_dependencies(lugrefit_cli lugrefit_commands)
 install(TARGETS lugrefit_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(DIRECTORY ${PROJECT_SOURCE_DIR}/datasets/ DESTINATION ${CMAKE_INSTALL_DATADIR}/lugrefit/datasets

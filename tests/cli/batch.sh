@@ -107,10 +107,13 @@ expect_exit 0 "on two threads" "$BIN" fit --batch tests -o fits2 --threads 2 --q
 check "one thread and two: the same summary" cmp -s fits1/summary.csv fits2/summary.csv
 check "... and the same parameter sets and diagnoses (but for the times)" same_json fits1 fits2
 MPIRUN=$(command -v mpirun || true)
+# Open MPI keeps allocations of its own until exit, which LeakSanitizer
+# reports; leak checks are off for the ranks (ASan's other checks stay on)
+MPI_ASAN="ASAN_OPTIONS=${ASAN_OPTIONS:+$ASAN_OPTIONS:}detect_leaks=0"
 if [ -n "$MPIRUN" ] && [ -f "$(dirname "$BIN")/../lib/lugrefit_mpi.so" ]; then
     ROOT=""
     [ "$(id -u)" = 0 ] && ROOT="--allow-run-as-root"
-    expect_exit 0 "mpirun -np 2 fit --batch" $MPIRUN $ROOT --oversubscribe -np 2 "$BIN" fit --batch \
+    expect_exit 0 "mpirun -np 2 fit --batch" env "$MPI_ASAN" $MPIRUN $ROOT --oversubscribe -np 2 "$BIN" fit --batch \
         tests -o fitsm --threads 1 --quiet
     check "two ranks: the summary of one process" cmp -s fitsm/summary.csv fits1/summary.csv
     check "... and its parameter sets and diagnoses" same_json fits1 fitsm

@@ -38,7 +38,7 @@ LD_DEBUG=files prefix/bin/lugrefit fit "$D" --plots figs --quiet > fit.txt 2> fi
 check_eval "the installed program fits with --plots" '[ $? = 0 ] && is_png figs/fit-1-force.png && is_png figs/surface-Fs-vs.png'
 # "file=MODULE [0];  dynamically loaded by LIBRARY": both from the install
 # (under AddressSanitizer, which intercepts dlopen, the loader is libasan)
-loaded() { sed -n "s/.*file=\([^ ]*lugrefit-$2.so\) \[0\];  dynamically loaded by \([^ ]*\) .*/\1 \2/p" "$1" | sed 's| [^ ]*libasan[^ ]*$| ASAN|' | head -1; }
+loaded() { sed -n "s/.*file=\([^ ]*lugrefit-$2.so\) \[0\];  dynamically loaded by \([^ ]*\) .*/\1 \2/p" "$1" | sed 's# [^ ]*\(libasan\|clang_rt\.asan\)[^ ]*$# ASAN#' | head -1; }
 from() { case "$2" in "$1/"*" $1/"*liblugrefit.so.0|"$1/"*" ASAN") true ;; *) false ;; esac; }
 l=$(loaded fit.err ceres) lp=$(loaded fit.err plplot)
 check_eval "... loading the installed modules through the installed library ($l; $lp)" \

@@ -24,7 +24,11 @@ check_eval "synth made the test" '[ -s t.csv ]'
 # name; in a sanitizer build without the sanitizers' runtimes and what they
 # pull in (libstdc++, libgcc_s, libm)
 san=""
-if ldd "$BIN" | grep -q libasan; then san="libasan|libubsan|libstdc\+\+|libgcc_s|libm\\."; fi
+if ldd "$BIN" | grep -qE 'libasan|clang_rt\.asan'; then
+  # ... and the OpenMP runtime, which a sanitizer build's launcher loads at
+  # start-up (tools/CMakeLists.txt)
+  san="libasan|libubsan|libclang_rt|libstdc\+\+|libgcc_s|libm\\.|libomp|libgomp"
+fi
 maps() { LD_DEBUG=files "$@" 2>&1 >/dev/null | sed -n 's/.*file=\([^ ]*\) \[0\];  \(needed\|dynamically loaded\).*/\1/p' | sed 's|.*/||' | sort -u |
          { if [ -n "$san" ]; then grep -vE "^($san)"; else cat; fi; }; }
 maps "$BIN" --help > help.txt

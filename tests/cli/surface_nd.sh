@@ -137,11 +137,14 @@ check "... and removes it at the end" test ! -e other.partial
 
 # MPI: two ranks give what one process gives
 MPIRUN=$(command -v mpirun || true)
+# Open MPI keeps allocations of its own until exit, which LeakSanitizer
+# reports; leak checks are off for the ranks (ASan's other checks stay on)
+MPI_ASAN="ASAN_OPTIONS=${ASAN_OPTIONS:+$ASAN_OPTIONS:}detect_leaks=0"
 MODULE="$(dirname "$BIN")/../lib/lugrefit_mpi.so"
 if [ -n "$MPIRUN" ] && [ -f "$MODULE" ]; then
     ROOT=""
     [ "$(id -u)" = 0 ] && ROOT="--allow-run-as-root"
-    MPI="$MPIRUN $ROOT --oversubscribe -np 2"
+    MPI="env $MPI_ASAN $MPIRUN $ROOT --oversubscribe -np 2"
     expect_exit 0 "mpirun -np 2 surface (5-D)" $MPI "$BIN" surface d.csv --params "$PARAMS" $V5 \
         --threads 1 -o m2.csv --json --quiet
     mv out.txt m2.json
