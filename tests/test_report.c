@@ -12,7 +12,6 @@
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
-#include <time.h>
 #include <unistd.h>
 
 #include "lugrefit/atomic.h"
@@ -36,13 +35,6 @@ typedef struct fixture {
     lf_history *h;
     lf_fit_result *fit;
 } fixture;
-
-static double now_s(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
 
 static int setup(void **state)
 {
@@ -134,7 +126,6 @@ static void test_markdown_report(void **state)
     lf_report_fit_options o;
     lf_error err;
     lf_atomic *a;
-    double t0, secs;
     static const char *const names[] = {"sigma0", "sigma1", "sigma2", "Fc", "Fs", "vs"};
     static const char *const sections[] = {
         "### SSR against sigma0", "### SSR against sigma1", "### SSR against sigma2",
@@ -154,16 +145,13 @@ static void test_markdown_report(void **state)
     o.command = "lugrefit fit synthetic.csv --report fit.md --plots figs";
     a = lf_atomic_open(path, &err);
     assert_non_null(a);
-    t0 = now_s();
     rc = lf_report_fit_markdown(lf_atomic_stream(a), fx->fit, hs, 1, &o, &err);
-    secs = now_s() - t0;
     if (rc != LF_OK)
         fail_msg("report failed: %s", err.msg);
     assert_int_equal(lf_atomic_commit(a, &err), LF_OK);
-    /* the time is printed, not asserted: speed is measured by lugrefit bench
-     * (a wall-clock limit fails on a loaded machine and under the sanitizers) */
-    print_message("  report with four surfaces: %.3f s (fit %.3f s, rms %.4g N)\n", secs,
-                  fx->fit->seconds, fx->fit->rms);
+    /* no clock here: speed is measured by lugrefit bench (a wall-clock
+     * figure means nothing on a loaded machine or under the sanitizers) */
+    print_message("  report with four surfaces (rms %.4g N)\n", fx->fit->rms);
 
     text = slurp(path);
     assert_non_null(strstr(text, "# Fit report: lugre"));

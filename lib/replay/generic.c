@@ -238,16 +238,7 @@ static inline void levels(const lf_model *m, const double *p, const double (*st)
                    tlvl *dl, size_t nd)
 {
     size_t k, j;
-    lvl->sigma0 = p[LF_P_SIGMA0];
-    lvl->sigma1 = p[LF_P_SIGMA1];
-    lvl->Fc = p[LF_P_FC];
-    lvl->Fs = p[LF_P_FS];
-    lvl->vs = p[LF_P_VS];
-    lvl->delta = 2.0;
-    lvl->v_strib = in->v_elem;
-    lvl->viscous = p[LF_P_SIGMA2] * in->v_elem;
-    lvl->engaged = 1;
-    lvl->stop_at_zero = 0;
+    lf_step_level_base(p, in->v_elem, lvl);
     for (j = 0; j < nd; j++) {
         dl->sigma0[j] = j == LF_P_SIGMA0;
         dl->sigma1[j] = j == LF_P_SIGMA1;

@@ -58,4 +58,23 @@ void lf_replay_effects_sens(const lf_model *m, const double *p, const lf_history
 double lf_replay_ssr_one(const lf_model *m, const double *p, const lf_history *h,
                          const lf_replay_mode *rm);
 
+/* The base model's levels of an interval, before any effect changes them:
+ * the LuGre parameters of p, the Stribeck exponent 2, the element's
+ * velocity v_elem [m/s] for the Stribeck curve and the viscous force
+ * σ2·v_elem [N]; engaged, no stop at zero.  The replay and the
+ * continuous-stroke truth (synth/truth.c) start from it. */
+static inline void lf_step_level_base(const double *p, double v_elem, lf_step_level *lvl)
+{
+    lvl->sigma0 = p[LF_P_SIGMA0];
+    lvl->sigma1 = p[LF_P_SIGMA1];
+    lvl->Fc = p[LF_P_FC];
+    lvl->Fs = p[LF_P_FS];
+    lvl->vs = p[LF_P_VS];
+    lvl->delta = 2.0;
+    lvl->v_strib = v_elem;
+    lvl->viscous = p[LF_P_SIGMA2] * v_elem;
+    lvl->engaged = 1;
+    lvl->stop_at_zero = 0;
+}
+
 #endif

@@ -28,6 +28,7 @@
 
 #include "lugrefit/effect.h"
 #include "model/registry_priv.h"
+#include "replay/generic.h"
 #include "synth/priv.h"
 
 #define PROBE_H 1e-12 /* [s] the vanishing step of an instantaneous probe */
@@ -69,16 +70,7 @@ static void evaluate(tsys *s, double t, const double *y, lf_step_input *in, lf_s
     in->volt = NAN;
     if (s->backlash >= 0 && s->st[s->backlash][0] == 0.0)
         in->v_elem = 0.0; /* slack: the element stands */
-    lvl->sigma0 = p[LF_P_SIGMA0];
-    lvl->sigma1 = p[LF_P_SIGMA1];
-    lvl->Fc = p[LF_P_FC];
-    lvl->Fs = p[LF_P_FS];
-    lvl->vs = p[LF_P_VS];
-    lvl->delta = 2.0;
-    lvl->v_strib = in->v_elem;
-    lvl->viscous = p[LF_P_SIGMA2] * in->v_elem;
-    lvl->engaged = 1;
-    lvl->stop_at_zero = 0;
+    lf_step_level_base(p, in->v_elem, lvl);
     for (k = 0; k < m->n_effects; k++)
         if (m->etype[k]->level)
             m->etype[k]->level(p + m->eoffset[k], s->st[k], in, lvl);
